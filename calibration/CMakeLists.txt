@@ -1,0 +1,1 @@
+# splitprint::calibration: overhang gauge generation and θcrit measurement (later issue).

@@ -1,0 +1,18 @@
+#pragma once
+// Each subcommand registers itself on the app; its callback throws CommandFailed (or a core/printer
+// exception) to end with a message and a non-zero exit code.
+
+#include <CLI/CLI.hpp>
+
+#include <stdexcept>
+
+namespace splitprint::cli {
+
+class CommandFailed : public std::runtime_error {
+ public:
+  explicit CommandFailed(const std::string& what, int exit_code = 1)
+      : std::runtime_error(what), exit_code(exit_code) {}
+  int exit_code;
+};
+
+}  // namespace splitprint::cli

@@ -1,0 +1,30 @@
+#include "commands.hpp"
+
+#include <splitprint/core/errors.hpp>
+
+#include <iostream>
+
+int main(int argc, char** argv) {
+  CLI::App app{"splitprint: support-free print jobs, from model to printer"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "splitprint 0.1.0");
+  // Subcommands register here.
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const splitprint::cli::CommandFailed& e) {
+    std::cerr << "splitprint: " << e.what() << "\n";
+    return e.exit_code;
+  } catch (const splitprint::core::IoError& e) {
+    std::cerr << "splitprint: " << e.what() << "\n";
+    return 2;
+  } catch (const splitprint::core::InvalidMesh& e) {
+    std::cerr << "splitprint: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "splitprint: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,18 @@
+# splitprint::core: geometry only. Knows nothing of printer, calibration or daemon.
+set(CORE_MESH_SOURCES src/mesh.cpp src/plane.cpp)
+set(CORE_IO_SOURCES)
+set(CORE_PRINTABILITY_SOURCES)
+set(CORE_CUT_SOURCES)
+set(CORE_PARTITION_SOURCES)
+
+add_library(splitprint_core
+  ${CORE_MESH_SOURCES} ${CORE_IO_SOURCES} ${CORE_PRINTABILITY_SOURCES} ${CORE_CUT_SOURCES}
+  ${CORE_PARTITION_SOURCES})
+add_library(splitprint::core ALIAS splitprint_core)
+target_include_directories(splitprint_core PUBLIC include PRIVATE src)
+# OpenMesh's property arrays copy default-constructed points; zero-initialised Eigen values make that
+# defined (and silence g++ 12's maybe-uninitialized there). Public so every TU agrees.
+target_compile_definitions(splitprint_core PUBLIC EIGEN_INITIALIZE_MATRICES_BY_ZERO)
+target_link_libraries(splitprint_core
+  PUBLIC Eigen3::Eigen OpenMeshCore
+  PRIVATE splitprint_warnings CGAL::CGAL nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,0 +1,44 @@
+#pragma once
+// The paper's printability conditions (§3): CPA (critical protrusion angle) and SF (supporting
+// face: no unsupported local minimum), for a build direction and the bed plane.
+
+#include <splitprint/core/mesh.hpp>
+#include <splitprint/core/plane.hpp>
+
+#include <vector>
+
+namespace splitprint::core {
+
+// Strict (the default): numerical tolerances only. paper_tolerance() reproduces the authors'
+// implementation: faces within 1% of the model's longest side L above the bed are exempt, and a part
+// passes while 1 × (area beyond θcrit) + 100 × (area of faces at unsupported minima) < 0.001·L².
+struct PrintabilityTolerance {
+  double bed_exempt_height = 0.0;      // faces entirely this close to the bed are not checked
+  double allowed_weighted_area = 0.0;  // printable while weighted violation area stays below this
+  static PrintabilityTolerance strict() { return {}; }
+  static PrintabilityTolerance paper(double longest_side) {
+    return {0.01 * longest_side, 0.001 * longest_side * longest_side};
+  }
+};
+
+struct PrintabilityReport {
+  bool printable = false;
+  // CPA: faces not on the bed whose normal points down more than theta_crit allows.
+  std::vector<Mesh::FaceHandle> overhang_faces;
+  double overhang_area = 0.0;
+  double worst_angle_deg = 0.0;  // largest inner angle with the bed among faces off the bed
+  // SF: vertices and edges off the bed that are local height minima with material above.
+  std::vector<Mesh::VertexHandle> unsupported_vertices;
+  std::vector<Mesh::EdgeHandle> unsupported_edges;
+  double weighted_violation_area = 0.0;  // 1 × overhang area + 100 × area at unsupported minima
+};
+
+// bed: the plane the part rests on, normal = build direction d (pointing into the part).
+// theta_crit_deg: the critical protrusion angle (e.g. 135 = 45° overhang from vertical allowed).
+PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double theta_crit_deg,
+                                   const PrintabilityTolerance& tolerance = {});
+
+// The bed plane for build direction d: the lowest plane orthogonal to d touching the mesh.
+Plane bed_plane(const Mesh& mesh, const Vec3& build_direction);
+
+}  // namespace splitprint::core

@@ -1,0 +1,89 @@
+#pragma once
+// Private to the partitioner: the shared vocabulary of the paper's three splitting procedures (§4.1-4.3)
+// and the printable-region growth they all use. Owners: base extraction, region growth and the search
+// (base_extraction.cpp, region_growth.cpp, search.cpp); tips and T-junctions (voxel_grid.cpp,
+// tip_extraction.cpp, t_junction.cpp).
+
+#include <splitprint/core/mesh.hpp>
+#include <splitprint/core/plane.hpp>
+#include <splitprint/core/printability.hpp>
+
+#include <optional>
+#include <random>
+#include <span>
+#include <vector>
+
+namespace splitprint::core::partition {
+
+using Rng = std::mt19937_64;
+
+// What the search knows about one piece of the model.
+struct Piece {
+  Mesh mesh;
+  std::optional<Vec3> build_direction;  // set once the piece is known printable that way
+};
+
+// A proposed cut. The extracted sub-part is the connected component, on side `extracted_side` of
+// `plane`, that contains `anchor` (the base, tip or junction it was grown from).
+struct CutProposal {
+  Plane plane;
+  int extracted_side = +1;              // +1: above the plane (normal side), -1: below
+  Vec3 anchor = Vec3::Zero();
+  std::optional<Vec3> build_direction;  // printable direction of the extracted sub-part, if known
+  double extracted_volume = 0.0;        // estimate, for ranking proposals
+};
+
+struct ProcedureContext {
+  double theta_crit_deg = 150.0;
+  PrintabilityTolerance tolerance{};
+  double model_size = 1.0;  // longest side of the whole model, for relative tolerances
+};
+
+// A planar region of a part: faces with equal normals connected by edges.
+struct PlanarRegion {
+  std::vector<Mesh::FaceHandle> faces;
+  Vec3 normal;   // outward unit normal of the region
+  double offset; // normal·x for points of the region
+  double area;
+};
+
+// Planar regions that can serve as bases (§4.1: adjacent planes within θcrit, no neighbouring face
+// below), in the randomised area order u_i^(a_max/a_i), largest first.
+std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng);
+
+// Priority-queue growth (§4.1 step 1 and Algorithm 2's PRINTABLEPART): starting from `seeds`, visit
+// faces in order of height along `direction` above `reference`, while they are printable from it.
+struct Growth {
+  double stop_height = 0.0;  // height along direction where growth stopped (cut plane offset)
+  std::optional<Mesh::FaceHandle> limiting_face;  // the first face that was not printable
+  std::optional<Mesh::VertexHandle> limiting_vertex;  // its vertex closest to the reference
+  bool exhausted = false;  // every reachable face was printable: the whole component is printable
+};
+Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
+                             const Vec3& direction, double reference_height, const ProcedureContext& ctx);
+
+// §4.1 Algorithm 1: the largest printable sub-part above `base`, with plane rotations towards the
+// limiting vertex (15° halving to 0.1°). The build direction of the result is -base.normal.
+std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& base, const ProcedureContext& ctx);
+
+// §4.2: tips found by multi-scale template matching on a voxel grid of the part.
+struct Tip {
+  Vec3 position;
+  Vec3 direction;  // unit vector pointing out of the tip
+};
+std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx);
+// Algorithm 2: the largest printable sub-part grown from the tip over 30 sampled cap normals, the 5
+// best refined towards their limiting faces.
+std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng);
+
+// §4.3: T-junction centres from the voxel graph, and the split they suggest (narrow component's
+// initial cut, base extraction on the wide side from it, initial cut undone).
+struct TJunction {
+  Vec3 narrow_centre;
+  Vec3 wide_centre;
+};
+std::vector<TJunction> detect_t_junctions(const Mesh& part, const ProcedureContext& ctx);
+std::optional<CutProposal> split_t_junction(const Mesh& part, const TJunction& junction,
+                                            const ProcedureContext& ctx, Rng& rng);
+
+}  // namespace splitprint::core::partition

@@ -1,0 +1,1 @@
+# splitprint::daemon: HTTP API and persistent job queue (later issue).

@@ -1,0 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Shared fixtures: shape factories and paths to ../shared and to the built CLI.
+add_library(splitprint_test_support STATIC support/shapes.cpp support/paths.cpp)
+target_include_directories(splitprint_test_support PUBLIC support)
+target_link_libraries(splitprint_test_support PUBLIC splitprint::core GTest::gtest PRIVATE splitprint_warnings)
+target_compile_definitions(splitprint_test_support PRIVATE
+  SPLITPRINT_SHARED_DIR="${SPLITPRINT_SHARED_DIR}"
+  SPLITPRINT_CLI="$<TARGET_FILE:splitprint>")
+
+# splitprint_test(name source... [LIBS lib...]): one test executable per module.
+function(splitprint_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE splitprint_test_support GTest::gtest_main splitprint_warnings ${ARG_LIBS})
+  add_dependencies(${name} splitprint)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+splitprint_test(test_mesh core/test_mesh.cpp)

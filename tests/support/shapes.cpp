@@ -1,0 +1,86 @@
+#include "shapes.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace splitprint::test {
+
+using core::TriangleSoup;
+using core::Vec3;
+
+namespace {
+// Emits the quad a,b,c,d (counter-clockwise seen from outside) as two triangles.
+void add_quad(TriangleSoup& soup, int a, int b, int c, int d) {
+  soup.triangles.push_back({a, b, c});
+  soup.triangles.push_back({a, c, d});
+}
+}  // namespace
+
+core::Mesh box(double sx, double sy, double sz) {
+  TriangleSoup soup;
+  for (int k = 0; k < 8; ++k) {
+    soup.vertices.emplace_back((k & 1) ? sx : 0.0, (k & 2) ? sy : 0.0, (k & 4) ? sz : 0.0);
+  }
+  add_quad(soup, 0, 2, 3, 1);  // z = 0, facing down
+  add_quad(soup, 4, 5, 7, 6);  // z = sz
+  add_quad(soup, 0, 1, 5, 4);  // y = 0
+  add_quad(soup, 2, 6, 7, 3);  // y = sy
+  add_quad(soup, 0, 4, 6, 2);  // x = 0
+  add_quad(soup, 1, 3, 7, 5);  // x = sx
+  return core::mesh_from_soup(soup);
+}
+
+core::Mesh extruded_bitmap(const std::vector<std::string>& rows, double cell, double depth) {
+  const int nz = static_cast<int>(rows.size());
+  int nx = 0;
+  for (const auto& r : rows) nx = std::max(nx, static_cast<int>(r.size()));
+  auto filled = [&](int c, int k) {  // k counts rows from the bottom
+    if (c < 0 || k < 0 || c >= nx || k >= nz) return false;
+    const std::string& row = rows[nz - 1 - k];
+    return c < static_cast<int>(row.size()) && row[c] == '#';
+  };
+  TriangleSoup soup;
+  std::unordered_map<long, int> index;  // lattice point -> vertex
+  auto v = [&](int i, int k, int j) {
+    const long key = (static_cast<long>(j) * (nz + 1) + k) * (nx + 1) + i;
+    auto [it, inserted] = index.try_emplace(key, static_cast<int>(soup.vertices.size()));
+    if (inserted) soup.vertices.emplace_back(i * cell, j * depth, k * cell);
+    return it->second;
+  };
+  for (int k = 0; k < nz; ++k) {
+    for (int c = 0; c < nx; ++c) {
+      if (!filled(c, k)) continue;
+      add_quad(soup, v(c, k, 0), v(c + 1, k, 0), v(c + 1, k + 1, 0), v(c, k + 1, 0));  // y = 0
+      add_quad(soup, v(c, k, 1), v(c, k + 1, 1), v(c + 1, k + 1, 1), v(c + 1, k, 1));  // y = depth
+      if (!filled(c - 1, k)) add_quad(soup, v(c, k, 0), v(c, k + 1, 0), v(c, k + 1, 1), v(c, k, 1));
+      if (!filled(c + 1, k))
+        add_quad(soup, v(c + 1, k, 0), v(c + 1, k, 1), v(c + 1, k + 1, 1), v(c + 1, k + 1, 0));
+      if (!filled(c, k - 1)) add_quad(soup, v(c, k, 0), v(c, k, 1), v(c + 1, k, 1), v(c + 1, k, 0));
+      if (!filled(c, k + 1))
+        add_quad(soup, v(c, k + 1, 0), v(c + 1, k + 1, 0), v(c + 1, k + 1, 1), v(c, k + 1, 1));
+    }
+  }
+  if (soup.triangles.empty()) throw std::invalid_argument("extruded_bitmap: no filled cell");
+  return core::mesh_from_soup(soup);
+}
+
+core::Mesh downward_cone(double radius, double height, int segments) {
+  TriangleSoup soup;
+  soup.vertices.emplace_back(0.0, 0.0, 0.0);     // apex
+  soup.vertices.emplace_back(0.0, 0.0, height);  // base centre
+  for (int i = 0; i < segments; ++i) {
+    const double a = 2.0 * std::numbers::pi * i / segments;
+    soup.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), height);
+  }
+  for (int i = 0; i < segments; ++i) {
+    const int r0 = 2 + i;
+    const int r1 = 2 + (i + 1) % segments;
+    soup.triangles.push_back({0, r1, r0});
+    soup.triangles.push_back({1, r0, r1});
+  }
+  return core::mesh_from_soup(soup);
+}
+
+}  // namespace splitprint::test
