@@ -9,13 +9,18 @@ target_compile_definitions(splitprint_test_support PRIVATE
   SPLITPRINT_SHARED_DIR="${SPLITPRINT_SHARED_DIR}"
   SPLITPRINT_CLI="$<TARGET_FILE:splitprint>")
 
-# splitprint_test(name source... [LIBS lib...]): one test executable per module.
+# splitprint_test(name source... [SLOW] [LIBS lib...]): one test executable per module. SLOW labels
+# its tests "slow": long property sweeps that the sanitizer run skips.
 function(splitprint_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SLOW" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE splitprint_test_support GTest::gtest_main splitprint_warnings ${ARG_LIBS})
   add_dependencies(${name} splitprint)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  set(labels fast)
+  if(ARG_SLOW)
+    set(labels slow)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${labels})
 endfunction()
 
 splitprint_test(test_mesh core/test_mesh.cpp)
