@@ -1,10 +1,13 @@
 # splitprint::printer: printer profile, G-code link and transports, simulated printer, slicer adapter.
-set(PRINTER_LINK_SOURCES)
+set(PRINTER_LINK_SOURCES src/errors.cpp src/gcode_line.cpp)
 set(PRINTER_SIM_SOURCES)
 set(PRINTER_PREPARE_SOURCES)
 
 if(PRINTER_LINK_SOURCES OR PRINTER_SIM_SOURCES OR PRINTER_PREPARE_SOURCES)
-  add_library(splitprint_printer ${PRINTER_LINK_SOURCES} ${PRINTER_SIM_SOURCES} ${PRINTER_PREPARE_SOURCES})
+  add_library(splitprint_printer STATIC ${PRINTER_LINK_SOURCES} ${PRINTER_SIM_SOURCES} ${PRINTER_PREPARE_SOURCES})
+  target_include_directories(splitprint_printer PUBLIC include PRIVATE src)
+  target_link_libraries(splitprint_printer PUBLIC Boost::headers
+    PRIVATE PkgConfig::SERIALPORT Threads::Threads splitprint_warnings)
 else()
   add_library(splitprint_printer INTERFACE)
 endif()

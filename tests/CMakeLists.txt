@@ -24,3 +24,4 @@ function(splitprint_test name)
 endfunction()
 
 splitprint_test(test_mesh core/test_mesh.cpp)
+splitprint_test(test_gcode_line printer/test_gcode_line.cpp LIBS splitprint::printer)
