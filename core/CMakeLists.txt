@@ -1,9 +1,9 @@
 # splitprint::core: geometry only. Knows nothing of printer, calibration or daemon.
 set(CORE_MESH_SOURCES src/mesh.cpp src/plane.cpp)
 set(CORE_IO_SOURCES)
-set(CORE_PRINTABILITY_SOURCES)
+set(CORE_PRINTABILITY_SOURCES src/printability.cpp src/orientation.cpp)
 set(CORE_CUT_SOURCES)
-set(CORE_PARTITION_SOURCES)
+set(CORE_PARTITION_SOURCES src/partition/region_growth.cpp src/partition/base_extraction.cpp src/partition/voxel_grid.cpp src/partition/tip_extraction.cpp)
 
 add_library(splitprint_core
   ${CORE_MESH_SOURCES} ${CORE_IO_SOURCES} ${CORE_PRINTABILITY_SOURCES} ${CORE_CUT_SOURCES}

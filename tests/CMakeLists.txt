@@ -25,3 +25,4 @@ endfunction()
 
 splitprint_test(test_mesh core/test_mesh.cpp)
 splitprint_test(test_gcode_line printer/test_gcode_line.cpp LIBS splitprint::printer)
+splitprint_test(test_partition core/test_partition.cpp)

@@ -54,13 +54,25 @@ std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureConte
 // Priority-queue growth (§4.1 step 1 and Algorithm 2's PRINTABLEPART): starting from `seeds`, visit
 // faces in order of height along `direction` above `reference`, while they are printable from it.
 struct Growth {
-  double stop_height = 0.0;  // height along direction where growth stopped (cut plane offset)
+  // Height along direction where growth stopped: the cut plane {direction·x = stop_height} (absolute,
+  // like Plane::offset, not relative to the reference).
+  double stop_height = 0.0;
   std::optional<Mesh::FaceHandle> limiting_face;  // the first face that was not printable
   std::optional<Mesh::VertexHandle> limiting_vertex;  // its vertex closest to the reference
   bool exhausted = false;  // every reachable face was printable: the whole component is printable
+  // Volume enclosed by the visited faces and the plane {direction·x = stop_height} (faces crossing
+  // that plane count whole, so it is an estimate); exact for an exhausted closed component.
+  double volume = 0.0;
 };
 Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
                              const Vec3& direction, double reference_height, const ProcedureContext& ctx);
+// The same growth when the sweep (queue order, stop plane) and the build direction differ, as after
+// Algorithm 1's plane rotations: faces are visited by height along `sweep` and checked for
+// printability along `build_direction` from the bed plane {build_direction·x = bed_height}.
+// stop_height is then measured along `sweep`. The first form is this one with sweep = direction.
+Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
+                             const Vec3& build_direction, double bed_height, const Vec3& sweep,
+                             const ProcedureContext& ctx);
 
 // §4.1 Algorithm 1: the largest printable sub-part above `base`, with plane rotations towards the
 // limiting vertex (15° halving to 0.1°). The build direction of the result is -base.normal.

@@ -1,0 +1,269 @@
+// §4.1: candidate bases (planar regions) and the priority-queue growth of the region printable from a
+// base. Both run thousands of times per search, so they work on face indices and flat arrays.
+
+#include "procedures.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <queue>
+
+namespace splitprint::core::partition {
+
+namespace {
+
+// Normals closer than this are "equal" (planar regions from cuts are coplanar up to rounding).
+constexpr double kEqualNormalDot = 1.0 - 1e-8;
+
+double degrees_to_radians(double deg) { return deg * std::numbers::pi / 180.0; }
+
+// Heights within this distance count as equal (rounding of cut vertices), relative to model size.
+double height_epsilon(const ProcedureContext& ctx) { return 1e-7 * std::max(ctx.model_size, 1e-9); }
+
+// Faces entirely at most this high above the bed rest on it (or are exempt under the paper's rule).
+double bed_band(const ProcedureContext& ctx) {
+  return std::max(ctx.tolerance.bed_exempt_height, 1e-6 * std::max(ctx.model_size, 1e-9));
+}
+
+// Face normal test of the CPA condition: printable when n·d ≥ cos θcrit (a little slack, far below
+// the checker's 0.05°).
+double cpa_min_dot(const ProcedureContext& ctx) {
+  return std::cos(degrees_to_radians(ctx.theta_crit_deg)) - 1e-9;
+}
+
+// Six times the signed volume between the part of triangle abc with sweep·x ≤ stop and a point on the
+// plane {sweep·x = stop} (the cap there adds nothing, being coplanar with that point).
+double clipped_six_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& sweep, double stop) {
+  const Vec3 origin = sweep * stop;
+  const std::array<Vec3, 3> corner{a - origin, b - origin, c - origin};
+  std::array<Vec3, 4> kept{};
+  int n = 0;
+  for (int i = 0; i < 3; ++i) {
+    const Vec3& p = corner[i];
+    const Vec3& q = corner[(i + 1) % 3];
+    const double sp = sweep.dot(p), sq = sweep.dot(q);
+    if (sp <= 0.0) kept[n++] = p;
+    if ((sp < 0.0 && sq > 0.0) || (sp > 0.0 && sq < 0.0)) kept[n++] = p + (sp / (sp - sq)) * (q - p);
+  }
+  double six = 0.0;
+  for (int i = 1; i + 1 < n; ++i) six += kept[0].dot(kept[i].cross(kept[i + 1]));
+  return six;
+}
+
+}  // namespace
+
+std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng) {
+  const std::size_t nf = part.n_faces();
+  std::vector<Vec3> normal(nf);
+  for (auto f : part.faces()) normal[f.idx()] = face_unit_normal(part, f);
+
+  std::vector<int> region_of(nf, -1);
+  std::vector<PlanarRegion> regions;
+  std::vector<Mesh::FaceHandle> stack;
+  for (auto f0 : part.faces()) {
+    if (region_of[f0.idx()] >= 0 || normal[f0.idx()].isZero()) continue;
+    const int id = static_cast<int>(regions.size());
+    PlanarRegion region{{}, Vec3::Zero(), 0.0, 0.0};
+    const Vec3 n0 = normal[f0.idx()];
+    Vec3 weighted = Vec3::Zero();
+    Vec3 centroid_sum = Vec3::Zero();
+    region_of[f0.idx()] = id;
+    stack.assign(1, f0);
+    while (!stack.empty()) {
+      const auto f = stack.back();
+      stack.pop_back();
+      region.faces.push_back(f);
+      const double a = face_area(part, f);
+      region.area += a;
+      weighted += a * normal[f.idx()];
+      Vec3 c = Vec3::Zero();
+      for (auto v : part.fv_range(f)) c += part.point(v);
+      centroid_sum += a * c / 3.0;
+      for (auto g : part.ff_range(f)) {
+        if (region_of[g.idx()] < 0 && normal[g.idx()].dot(n0) > kEqualNormalDot) {
+          region_of[g.idx()] = id;
+          stack.push_back(g);
+        }
+      }
+    }
+    region.normal = weighted.normalized();
+    region.offset = region.normal.dot(centroid_sum / region.area);
+    regions.push_back(std::move(region));
+  }
+
+  // Keep regions that can be a bed: no face around them below the plane, none beyond θcrit from
+  // the build direction -normal (unless within the bed band, which the paper's rule exempts).
+  const double min_dot = cpa_min_dot(ctx);
+  const double eps = height_epsilon(ctx);
+  const double band = bed_band(ctx);
+  std::vector<PlanarRegion> bases;
+  std::vector<int> seen(nf, -1);
+  for (std::size_t id = 0; id < regions.size(); ++id) {
+    const PlanarRegion& region = regions[id];
+    const Vec3 d = -region.normal;
+    const double bed = -region.offset;
+    bool usable = true;
+    for (auto f : region.faces) {
+      for (auto v : part.fv_range(f)) {
+        for (auto g : part.vf_range(v)) {
+          if (region_of[g.idx()] == static_cast<int>(id) || seen[g.idx()] == static_cast<int>(id)) continue;
+          seen[g.idx()] = static_cast<int>(id);
+          double top = -1e300;
+          for (auto w : part.fv_range(g)) {
+            const double h = d.dot(part.point(w)) - bed;
+            if (h < -eps) usable = false;
+            top = std::max(top, h);
+          }
+          if (top > band && normal[g.idx()].dot(d) < min_dot) usable = false;
+          if (!usable) break;
+        }
+        if (!usable) break;
+      }
+      if (!usable) break;
+    }
+    if (usable) bases.push_back(region);
+  }
+
+  // The randomised area order: sort by u^(a_max/a), compared through its logarithm.
+  double a_max = 0.0;
+  for (const auto& b : bases) a_max = std::max(a_max, b.area);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::vector<std::pair<double, std::size_t>> keys;
+  keys.reserve(bases.size());
+  for (std::size_t i = 0; i < bases.size(); ++i) {
+    const double u = std::max(uniform(rng), 1e-300);
+    keys.emplace_back((a_max / std::max(bases[i].area, 1e-300)) * std::log(u), i);
+  }
+  std::sort(keys.begin(), keys.end(), [](const auto& x, const auto& y) {
+    return x.first != y.first ? x.first > y.first : x.second < y.second;
+  });
+  std::vector<PlanarRegion> ordered;
+  ordered.reserve(bases.size());
+  for (const auto& [key, i] : keys) ordered.push_back(std::move(bases[i]));
+  return ordered;
+}
+
+Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
+                             const Vec3& direction, double reference_height, const ProcedureContext& ctx) {
+  return grow_printable_region(part, seeds, direction, reference_height, direction, ctx);
+}
+
+Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
+                             const Vec3& build_direction, double bed_height, const Vec3& sweep,
+                             const ProcedureContext& ctx) {
+  const Vec3& d = build_direction;
+  const double min_dot = cpa_min_dot(ctx);
+  const double eps = height_epsilon(ctx);
+  const double band = bed_band(ctx);
+  const double allowed = ctx.tolerance.allowed_weighted_area;
+  auto height = [&](Mesh::VertexHandle v) { return d.dot(part.point(v)) - bed_height; };
+
+  // Unsupported local minimum (SF): off the bed, no neighbour lower, and the surface there faces down.
+  auto unsupported = [&](Mesh::VertexHandle v) {
+    const double h = height(v);
+    if (h <= band) return false;
+    for (auto w : part.vv_range(v)) {
+      if (height(w) < h - eps) return false;
+    }
+    Vec3 n = Vec3::Zero();
+    for (auto f : part.vf_range(v)) {
+      auto fv = part.cfv_iter(f);
+      const Vec3& a = part.point(*fv);
+      const Vec3& b = part.point(*++fv);
+      const Vec3& c = part.point(*++fv);
+      n += (b - a).cross(c - a);
+    }
+    return n.dot(d) < 0.0;
+  };
+
+  struct Entry {
+    double key;
+    int face;
+    bool operator<(const Entry& o) const { return key != o.key ? key > o.key : face > o.face; }
+  };
+  std::vector<char> queued(part.n_faces(), 0);
+  std::priority_queue<Entry> queue;
+  auto sweep_key = [&](Mesh::FaceHandle f) {
+    double k = 1e300;
+    for (auto v : part.fv_range(f)) k = std::min(k, sweep.dot(part.point(v)));
+    return k;
+  };
+  std::vector<char> is_seed(part.n_faces(), 0);
+  for (auto f : seeds) {
+    is_seed[f.idx()] = 1;
+    if (!queued[f.idx()]) {
+      queued[f.idx()] = 1;
+      queue.push({sweep_key(f), f.idx()});
+    }
+  }
+
+  Growth growth;
+  std::vector<Mesh::FaceHandle> visited;
+  auto enclosed_volume = [&](double stop) {
+    double six = 0.0;
+    for (auto g : visited) {
+      auto gv = part.cfv_iter(g);
+      const Vec3& p = part.point(*gv);
+      const Vec3& q = part.point(*++gv);
+      const Vec3& r = part.point(*++gv);
+      six += clipped_six_volume(p, q, r, sweep, stop);
+    }
+    return six / 6.0;
+  };
+  double violation = 0.0;           // weighted violation area so far (the paper's tolerance)
+  while (!queue.empty()) {
+    const Entry top = queue.top();
+    const Mesh::FaceHandle f(top.face);
+    auto fv = part.cfv_iter(f);
+    const Mesh::VertexHandle va = *fv, vb = *++fv, vc = *++fv;
+    const Vec3& a = part.point(va);
+    const Vec3& b = part.point(vb);
+    const Vec3& c = part.point(vc);
+    const Vec3 cross = (b - a).cross(c - a);
+    if (!is_seed[f.idx()]) {
+      const double top_height = std::max({height(va), height(vb), height(vc)});
+      double penalty = 0.0;
+      if (top_height > band) {
+        const double len = cross.norm();
+        const double area = 0.5 * len;
+        if (len > 0.0 && cross.dot(d) < min_dot * len) penalty = area;
+        Mesh::VertexHandle lowest = va;
+        if (height(vb) < height(lowest)) lowest = vb;
+        if (height(vc) < height(lowest)) lowest = vc;
+        if (unsupported(lowest)) penalty = 100.0 * area;
+      }
+      if (penalty > 0.0) {
+        violation += penalty;
+        if (violation >= allowed) {
+          growth.stop_height = top.key;
+          growth.limiting_face = f;
+          Mesh::VertexHandle lowest = va;
+          if (sweep.dot(b) < sweep.dot(part.point(lowest))) lowest = vb;
+          if (sweep.dot(c) < sweep.dot(part.point(lowest))) lowest = vc;
+          growth.limiting_vertex = lowest;
+          growth.volume = enclosed_volume(growth.stop_height);
+          return growth;
+        }
+      }
+    }
+    queue.pop();
+    visited.push_back(f);
+    for (auto v : {va, vb, vc}) {
+      for (auto g : part.vf_range(v)) {
+        if (!queued[g.idx()]) {
+          queued[g.idx()] = 1;
+          queue.push({sweep_key(g), g.idx()});
+        }
+      }
+    }
+  }
+  growth.exhausted = true;
+  double top_height = -1e300;
+  for (auto v : part.vertices()) top_height = std::max(top_height, sweep.dot(part.point(v)));
+  growth.stop_height = top_height;
+  growth.volume = enclosed_volume(growth.stop_height);
+  return growth;
+}
+
+}  // namespace splitprint::core::partition
