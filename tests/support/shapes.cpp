@@ -83,4 +83,29 @@ core::Mesh downward_cone(double radius, double height, int segments) {
   return core::mesh_from_soup(soup);
 }
 
+core::Mesh upward_cone(double radius, double height, int segments) {
+  return bicone(radius, 0.0, height, segments);
+}
+
+core::Mesh bicone(double radius, double lower_height, double upper_height, int segments) {
+  if (segments < 3 || radius <= 0.0 || lower_height < 0.0 || upper_height < 0.0 ||
+      lower_height + upper_height <= 0.0) {
+    throw std::invalid_argument("bicone: needs 3 segments, a positive radius and height");
+  }
+  TriangleSoup soup;
+  soup.vertices.emplace_back(0.0, 0.0, 0.0);                          // lower apex (or base centre)
+  soup.vertices.emplace_back(0.0, 0.0, lower_height + upper_height);  // upper apex (or base centre)
+  for (int i = 0; i < segments; ++i) {
+    const double a = 2.0 * std::numbers::pi * i / segments;
+    soup.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), lower_height);
+  }
+  for (int i = 0; i < segments; ++i) {
+    const int r0 = 2 + i;
+    const int r1 = 2 + (i + 1) % segments;
+    soup.triangles.push_back({0, r1, r0});
+    soup.triangles.push_back({1, r0, r1});
+  }
+  return core::mesh_from_soup(soup);
+}
+
 }  // namespace splitprint::test

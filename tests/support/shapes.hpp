@@ -21,4 +21,11 @@ core::Mesh extruded_bitmap(const std::vector<std::string>& rows, double cell, do
 // A cone with its apex down at the origin and its flat base at z = height: a downward tip.
 core::Mesh downward_cone(double radius, double height, int segments);
 
+// A cone standing on its flat base at z = 0 with its apex up at z = height: an upward spike.
+core::Mesh upward_cone(double radius, double height, int segments);
+
+// Two cones sharing their base circle (radius, at z = lower_height): apexes at z = 0 (pointing down)
+// and z = lower_height + upper_height (pointing up). Flat cones overhang at the lower one's faces.
+core::Mesh bicone(double radius, double lower_height, double upper_height, int segments);
+
 }  // namespace splitprint::test

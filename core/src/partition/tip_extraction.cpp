@@ -1,0 +1,286 @@
+// §4.2: tips by multi-scale template matching on a ±1 voxelisation, and Algorithm 2's search for the
+// farthest base plane below a tip from which it prints.
+
+#include "partition/procedures.hpp"
+#include "partition/voxel_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+
+namespace splitprint::core::partition {
+
+namespace {
+
+constexpr int kResolution = 100;  // voxels along the longest side, as in the paper
+// À trous levels: level l samples the 3×3×3 template at a step of 2^l voxels (2^l - 1 zeros inserted
+// between its taps), so tips up to about 2^(levels) voxels across respond.
+constexpr int kLevels = 4;
+constexpr double kThreshold = 1.6;
+
+constexpr int kCapSamples = 30;
+constexpr double kCapHalfAngleDeg = 60.0;
+constexpr int kRefinedCandidates = 5;
+constexpr int kRefinementSteps = 5;
+constexpr double kMaxRotationDeg = 15.0;
+
+double radians(double deg) { return deg * std::numbers::pi / 180.0; }
+double degrees(double rad) { return rad * 180.0 / std::numbers::pi; }
+
+// Σ of the 27 samples {c + step·(a,b,c) : a,b,c ∈ {-1,0,1}}, samples beyond the grid reading -1;
+// computed separably, one axis at a time.
+std::vector<int> dilated_box_sum(const VoxelGrid& grid, int step) {
+  const VoxelCoord& n = grid.dims();
+  std::vector<int> current(grid.values().begin(), grid.values().end());
+  std::vector<int> next(current.size());
+  int outside = -1;  // the value of one out-of-grid sample after the axes summed so far
+  std::size_t stride = 1;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int len = n[axis];
+    // Index = low + stride·(t + len·high); the innermost loop runs over contiguous `low`.
+    const std::size_t highs = current.size() / (stride * static_cast<std::size_t>(len));
+    for (std::size_t high = 0; high < highs; ++high) {
+      for (int t = 0; t < len; ++t) {
+        const std::size_t line = stride * (static_cast<std::size_t>(t) + static_cast<std::size_t>(len) * high);
+        const std::size_t back = stride * static_cast<std::size_t>(step);
+        const bool has_back = t - step >= 0;
+        const bool has_front = t + step < len;
+        for (std::size_t low = 0; low < stride; ++low) {
+          const std::size_t i = line + low;
+          next[i] = current[i] + (has_back ? current[i - back] : outside) + (has_front ? current[i + back] : outside);
+        }
+      }
+    }
+    current.swap(next);
+    outside *= 3;
+    stride *= static_cast<std::size_t>(len);
+  }
+  return current;
+}
+
+// The best of the 26 templates at a voxel whose centre is inside, from the box sum S of its samples:
+// centre and one inside neighbour at 1 and the other 25 at -2/25 give (27/25)·2 - (2/25)·S. Without
+// any inside neighbour at this step no template has a defined orientation, so the level is skipped.
+double best_template_response(int box_sum) {
+  if (box_sum <= -25) return -std::numeric_limits<double>::infinity();
+  return 2.0 * 27.0 / 25.0 - 2.0 / 25.0 * box_sum;
+}
+
+// All templates tied at the best response (each inside neighbour's) point into the material; the
+// tip points the opposite way. Falls back to finer steps where the coarse one sees no material.
+Vec3 tip_direction(const VoxelGrid& grid, const VoxelCoord& c, int level) {
+  for (int l = level; l >= 0; --l) {
+    const int step = 1 << l;
+    Vec3 into = Vec3::Zero();
+    for (const VoxelCoord& d : neighbour_offsets(Neighbourhood::all26)) {
+      if (grid.inside(VoxelCoord{c[0] + step * d[0], c[1] + step * d[1], c[2] + step * d[2]})) {
+        into += Vec3(d[0], d[1], d[2]).normalized();
+      }
+    }
+    if (into.norm() > 1e-9) return -into.normalized();
+  }
+  return Vec3::Zero();
+}
+
+struct Detection {
+  std::size_t voxel;
+  double response;
+  int level;
+};
+
+std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
+  const std::size_t size = grid.size();
+  std::vector<double> response(size, -std::numeric_limits<double>::infinity());
+  std::vector<std::int8_t> best_level(size, 0);
+  for (int l = 0; l < kLevels; ++l) {
+    const std::vector<int> sums = dilated_box_sum(grid, 1 << l);
+    for (std::size_t i = 0; i < size; ++i) {
+      if (!grid.inside(i)) continue;
+      const double r = best_template_response(sums[i]);
+      if (r > response[i]) {
+        response[i] = r;
+        best_level[i] = static_cast<std::int8_t>(l);
+      }
+    }
+  }
+
+  // 3×3×3 non-maximum suppression over the thresholded responses. Of equal neighbours the one that
+  // responds at the finer scale wins (it is closer to the tip: coarse templates answer on a plateau
+  // up to a step away), then the lower index, so a plateau yields one detection.
+  auto beats = [&](std::size_t j, std::size_t i) {
+    if (response[j] != response[i]) return response[j] > response[i];
+    if (best_level[j] != best_level[i]) return best_level[j] < best_level[i];
+    return j < i;
+  };
+  std::vector<Detection> detections;
+  for (std::size_t i = 0; i < size; ++i) {
+    if (!(response[i] >= kThreshold)) continue;
+    const VoxelCoord c = grid.coord(i);
+    bool maximum = true;
+    for (const VoxelCoord& d : neighbour_offsets(Neighbourhood::all26)) {
+      const VoxelCoord nb{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
+      if (grid.in_bounds(nb) && beats(grid.index(nb), i)) {
+        maximum = false;
+        break;
+      }
+    }
+    if (maximum) detections.push_back({i, response[i], best_level[i]});
+  }
+
+  // The same tip answers at several scales a few voxels apart: keep the strongest of those within
+  // twice the coarser of their template steps.
+  std::stable_sort(detections.begin(), detections.end(), [](const Detection& a, const Detection& b) {
+    return a.response != b.response ? a.response > b.response : a.level < b.level;
+  });
+  std::vector<Detection> kept;
+  for (const Detection& d : detections) {
+    const VoxelCoord c = grid.coord(d.voxel);
+    const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const Detection& k) {
+      const VoxelCoord o = grid.coord(k.voxel);
+      const double reach = 2.0 * (1 << std::max(d.level, k.level));
+      const Vec3 offset(c[0] - o[0], c[1] - o[1], c[2] - o[2]);
+      return offset.norm() <= reach;
+    });
+    if (!duplicate) kept.push_back(d);
+  }
+
+  std::vector<Tip> tips;
+  for (const Detection& d : kept) {
+    const VoxelCoord c = grid.coord(d.voxel);
+    const Vec3 direction = tip_direction(grid, c, d.level);
+    if (direction.isZero()) continue;  // an isolated voxel: no orientation, no tip
+    tips.push_back({grid.centre(c), direction});
+  }
+  return tips;
+}
+
+double point_triangle_distance_squared(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 n = (b - a).cross(c - a);
+  const double n2 = n.squaredNorm();
+  if (n2 > 0.0) {
+    const Vec3 q = p - n * (n.dot(p - a) / n2);
+    const bool inside = (b - a).cross(q - a).dot(n) >= 0.0 && (c - b).cross(q - b).dot(n) >= 0.0 &&
+                        (a - c).cross(q - c).dot(n) >= 0.0;
+    if (inside) return (p - q).squaredNorm();
+  }
+  auto segment = [&](const Vec3& u, const Vec3& v) {
+    const Vec3 e = v - u;
+    const double e2 = e.squaredNorm();
+    const double t = e2 > 0.0 ? std::clamp((p - u).dot(e) / e2, 0.0, 1.0) : 0.0;
+    return (p - (u + t * e)).squaredNorm();
+  };
+  return std::min({segment(a, b), segment(b, c), segment(c, a)});
+}
+
+Mesh::FaceHandle closest_face(const Mesh& part, const Vec3& p) {
+  Mesh::FaceHandle best;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (auto f : part.faces()) {
+    auto fv = part.cfv_iter(f);
+    const Vec3& a = part.point(*fv);
+    const Vec3& b = part.point(*++fv);
+    const Vec3& c = part.point(*++fv);
+    const double d2 = point_triangle_distance_squared(p, a, b, c);
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = f;
+    }
+  }
+  return best;
+}
+
+Vec3 any_perpendicular(const Vec3& v) {
+  const Vec3 helper = std::abs(v.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  return v.cross(helper).normalized();
+}
+
+// Rotates unit vector v by `angle_deg` in the plane of v and `towards`.
+Vec3 rotate_towards(const Vec3& v, const Vec3& towards, double angle_deg) {
+  Vec3 axis = v.cross(towards);
+  if (axis.norm() < 1e-12) axis = any_perpendicular(v);  // parallel or opposite: any plane will do
+  const Vec3 u = axis.normalized().cross(v);  // unit, orthogonal to v, on the side of `towards`
+  const double a = radians(angle_deg);
+  return (std::cos(a) * v + std::sin(a) * u).normalized();
+}
+
+struct TipCandidate {
+  Vec3 build_direction;
+  Growth growth;
+};
+
+}  // namespace
+
+std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& /*ctx*/) {
+  return tips_in_grid(voxelise(part, kResolution));
+}
+
+std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng) {
+  if (part.n_faces() == 0 || tip.direction.isZero()) return std::nullopt;
+  const std::array<Mesh::FaceHandle, 1> seeds{closest_face(part, tip.position)};
+  const double reach = std::max(ctx.model_size, bounding_box(part).diagonal());
+
+  // PRINTABLEPART: the tip prints at the top with build direction n; the sweep runs from it down
+  // (along -n). The bed lies below the whole part, so no face counts as resting on it.
+  auto printable_part = [&](const Vec3& n) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (auto v : part.vertices()) lowest = std::min(lowest, n.dot(part.point(v)));
+    return TipCandidate{n, grow_printable_region(part, seeds, n, lowest - reach, -n, ctx)};
+  };
+  // The extracted side is {n·x > -stop_height}; it must hold the tip for the proposal to name it.
+  auto usable = [&](const TipCandidate& c) {
+    return c.growth.volume > 0.0 && c.build_direction.dot(tip.position) > -c.growth.stop_height;
+  };
+
+  const Vec3 axis = tip.direction.normalized();
+  const Vec3 u = any_perpendicular(axis);
+  const Vec3 w = axis.cross(u);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const double cos_cap = std::cos(radians(kCapHalfAngleDeg));
+  std::vector<TipCandidate> sampled;
+  sampled.reserve(kCapSamples);
+  sampled.push_back(printable_part(axis));
+  while (static_cast<int>(sampled.size()) < kCapSamples) {
+    // Uniform over the cap's area: cos(polar angle) uniform in [cos cap, 1].
+    const double cos_t = 1.0 - uniform(rng) * (1.0 - cos_cap);
+    const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
+    const double phi = 2.0 * std::numbers::pi * uniform(rng);
+    const Vec3 n = cos_t * axis + sin_t * (std::cos(phi) * u + std::sin(phi) * w);
+    sampled.push_back(printable_part(n.normalized()));
+  }
+  auto by_volume = [&](const TipCandidate& a, const TipCandidate& b) {
+    return usable(a) != usable(b) ? usable(a) : a.growth.volume > b.growth.volume;
+  };
+  std::stable_sort(sampled.begin(), sampled.end(), by_volume);
+
+  std::optional<TipCandidate> best;
+  auto consider = [&](const TipCandidate& c) {
+    if (usable(c) && (!best || c.growth.volume > best->growth.volume)) best = c;
+  };
+  for (const TipCandidate& c : sampled) consider(c);
+  for (int r = 0; r < std::min(kRefinedCandidates, kCapSamples); ++r) {
+    TipCandidate current = sampled[static_cast<std::size_t>(r)];
+    for (int step = 0; step < kRefinementSteps && current.growth.limiting_face; ++step) {
+      // Tilt the build direction towards the limiting face's normal until it is within θcrit of it.
+      const Vec3 limit_normal = face_unit_normal(part, *current.growth.limiting_face);
+      const double omega =
+          degrees(std::acos(std::clamp(current.build_direction.dot(limit_normal), -1.0, 1.0)));
+      const double rotation = std::min(omega - ctx.theta_crit_deg, kMaxRotationDeg);
+      if (rotation <= 1e-6) break;  // limited by an unsupported minimum, not by its angle
+      current = printable_part(rotate_towards(current.build_direction, limit_normal, rotation));
+      consider(current);
+    }
+  }
+  if (!best) return std::nullopt;
+
+  CutProposal proposal;
+  proposal.plane = Plane::from_normal_offset(best->build_direction, -best->growth.stop_height);
+  proposal.extracted_side = +1;
+  proposal.anchor = tip.position;
+  proposal.build_direction = best->build_direction;
+  proposal.extracted_volume = best->growth.volume;
+  return proposal;
+}
+
+}  // namespace splitprint::core::partition

@@ -1,0 +1,236 @@
+#include "partition/voxel_grid.hpp"
+
+#include <splitprint/core/errors.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace splitprint::core::partition {
+
+VoxelGrid::VoxelGrid(VoxelCoord dims, const Vec3& origin, double spacing)
+    : dims_(dims), origin_(origin), spacing_(spacing) {
+  values_.assign(static_cast<std::size_t>(dims[0]) * static_cast<std::size_t>(dims[1]) *
+                     static_cast<std::size_t>(dims[2]),
+                 std::int8_t{-1});
+}
+
+VoxelCoord VoxelGrid::coord(std::size_t index) const {
+  const auto nx = static_cast<std::size_t>(dims_[0]);
+  const auto ny = static_cast<std::size_t>(dims_[1]);
+  return {static_cast<int>(index % nx), static_cast<int>((index / nx) % ny), static_cast<int>(index / (nx * ny))};
+}
+
+Vec3 VoxelGrid::centre(const VoxelCoord& c) const {
+  return origin_ + spacing_ * Vec3(c[0] + 0.5, c[1] + 0.5, c[2] + 0.5);
+}
+
+Vec3 VoxelGrid::centre(const Vec3& fractional) const {
+  return origin_ + spacing_ * (fractional + Vec3::Constant(0.5));
+}
+
+VoxelCoord VoxelGrid::voxel_of(const Vec3& p) const {
+  VoxelCoord c{};
+  for (int a = 0; a < 3; ++a) {
+    const double f = std::floor((p[a] - origin_[a]) / spacing_);
+    c[a] = static_cast<int>(std::clamp(f, 0.0, static_cast<double>(dims_[a] - 1)));
+  }
+  return c;
+}
+
+std::size_t VoxelGrid::inside_count() const {
+  return static_cast<std::size_t>(std::count(values_.begin(), values_.end(), std::int8_t{1}));
+}
+
+namespace {
+
+struct Point2 {
+  double x, y;
+};
+
+bool lexicographically_less(const Point2& a, const Point2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
+
+// Twice the signed area of (p, q, r), evaluated with p and q in a canonical order so that the edge
+// seen from its two triangles gives exactly opposite values: a ray can then not slip between them.
+double edge_function(const Point2& p, const Point2& q, const Point2& r) {
+  if (lexicographically_less(q, p)) return -edge_function(q, p, r);
+  return (q.x - p.x) * (r.y - p.y) - (q.y - p.y) * (r.x - p.x);
+}
+
+// Whether a point exactly on edge p->q of a counter-clockwise triangle belongs to it. Antisymmetric
+// in p and q, so of two triangles sharing the edge exactly one owns the point.
+bool owns_edge(const Point2& p, const Point2& q) { return q.y < p.y || (q.y == p.y && q.x < p.x); }
+
+bool covers(double w, const Point2& p, const Point2& q) { return w > 0.0 || (w == 0.0 && owns_edge(p, q)); }
+
+struct Crossing {
+  std::size_t column;
+  double z;
+};
+
+}  // namespace
+
+VoxelGrid voxelise(const Mesh& mesh, int resolution) {
+  if (mesh.n_faces() == 0) throw InvalidMesh("cannot voxelise a mesh without faces");
+  if (resolution < 1) throw std::invalid_argument("voxel resolution must be positive");
+  const BoundingBox box = bounding_box(mesh);
+  const double longest = box.longest_side();
+  if (!(longest > 0.0) || !std::isfinite(longest)) throw InvalidMesh("cannot voxelise a mesh of zero or non-finite extent");
+  const double h = longest / resolution;
+  VoxelCoord dims{};
+  Vec3 origin;
+  for (int a = 0; a < 3; ++a) {
+    dims[a] = std::max(1, static_cast<int>(std::ceil(box.extent()[a] / h - 1e-9)));
+    // Centre the grid on the box so that the slack is split evenly on both sides.
+    origin[a] = box.min[a] - 0.5 * (dims[a] * h - box.extent()[a]);
+  }
+  VoxelGrid grid(dims, origin, h);
+  const auto nx = static_cast<std::size_t>(dims[0]);
+  const auto ny = static_cast<std::size_t>(dims[1]);
+  const std::size_t columns = nx * ny;
+
+  std::vector<Crossing> crossings;
+  crossings.reserve(mesh.n_faces() * 2);
+  for (auto f : mesh.faces()) {
+    std::array<Vec3, 3> p;
+    int n = 0;
+    for (auto v : mesh.fv_range(f)) p[n++] = mesh.point(v);
+    std::array<Point2, 3> q{Point2{p[0].x(), p[0].y()}, Point2{p[1].x(), p[1].y()}, Point2{p[2].x(), p[2].y()}};
+    const double area2 = edge_function(q[0], q[1], q[2]);
+    if (area2 == 0.0) continue;  // vertical in projection: its neighbours carry the crossing
+    if (area2 < 0.0) {
+      std::swap(q[1], q[2]);
+      std::swap(p[1], p[2]);
+    }
+    const double xmin = std::min({q[0].x, q[1].x, q[2].x}), xmax = std::max({q[0].x, q[1].x, q[2].x});
+    const double ymin = std::min({q[0].y, q[1].y, q[2].y}), ymax = std::max({q[0].y, q[1].y, q[2].y});
+    // Columns whose centre (origin + (i + 0.5) h) lies within the triangle's bounds.
+    const int i0 = std::max(0, static_cast<int>(std::ceil((xmin - origin.x()) / h - 0.5)));
+    const int i1 = std::min(dims[0] - 1, static_cast<int>(std::floor((xmax - origin.x()) / h - 0.5)));
+    const int j0 = std::max(0, static_cast<int>(std::ceil((ymin - origin.y()) / h - 0.5)));
+    const int j1 = std::min(dims[1] - 1, static_cast<int>(std::floor((ymax - origin.y()) / h - 0.5)));
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        const Point2 r{origin.x() + (i + 0.5) * h, origin.y() + (j + 0.5) * h};
+        const double w0 = edge_function(q[1], q[2], r);
+        const double w1 = edge_function(q[2], q[0], r);
+        const double w2 = edge_function(q[0], q[1], r);
+        if (!covers(w0, q[1], q[2]) || !covers(w1, q[2], q[0]) || !covers(w2, q[0], q[1])) continue;
+        const double z = (w0 * p[0].z() + w1 * p[1].z() + w2 * p[2].z()) / (w0 + w1 + w2);
+        crossings.push_back({static_cast<std::size_t>(i) + nx * static_cast<std::size_t>(j), z});
+      }
+    }
+  }
+
+  // Bucket the crossings by column (counting sort), then fill each column by parity.
+  std::vector<std::size_t> start(columns + 1, 0);
+  for (const Crossing& c : crossings) ++start[c.column + 1];
+  for (std::size_t c = 0; c < columns; ++c) start[c + 1] += start[c];
+  std::vector<double> z_sorted(crossings.size());
+  {
+    std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
+    for (const Crossing& c : crossings) z_sorted[cursor[c.column]++] = c.z;
+  }
+  const std::size_t layer = columns;
+  for (std::size_t column = 0; column < columns; ++column) {
+    const auto first = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column]);
+    const auto last = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column + 1]);
+    if (first == last) continue;
+    std::sort(first, last);
+    auto next = first;
+    bool inside = false;
+    for (int k = 0; k < dims[2]; ++k) {
+      const double zc = origin.z() + (k + 0.5) * h;
+      while (next != last && *next < zc) {
+        inside = !inside;
+        ++next;
+      }
+      if (inside) grid.set(column + layer * static_cast<std::size_t>(k), std::int8_t{1});
+    }
+  }
+  return grid;
+}
+
+std::span<const VoxelCoord> neighbour_offsets(Neighbourhood neighbourhood) {
+  // Ordered by the number of non-zero components, so each neighbourhood is a prefix of all26.
+  static const std::vector<VoxelCoord> offsets = [] {
+    std::vector<VoxelCoord> all;
+    for (int nonzero = 1; nonzero <= 3; ++nonzero) {
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            if ((dx != 0) + (dy != 0) + (dz != 0) == nonzero) all.push_back({dx, dy, dz});
+    }
+    return all;
+  }();
+  const std::span<const VoxelCoord> all(offsets);
+  switch (neighbourhood) {
+    case Neighbourhood::faces6: return all.first(6);
+    case Neighbourhood::faces_edges18: return all.first(18);
+    case Neighbourhood::all26: return all;
+  }
+  return all;
+}
+
+ShellWalk::ShellWalk(const VoxelGrid& grid, Neighbourhood graph)
+    : grid_(grid), graph_(neighbour_offsets(graph)), visit_stamp_(grid.size(), 0), label_stamp_(grid.size(), 0) {}
+
+void ShellWalk::start(const VoxelCoord& voxel) {
+  ++walk_;
+  distance_ = 0;
+  shell_.assign(1, grid_.index(voxel));
+  visit_stamp_[shell_.front()] = walk_;
+}
+
+const std::vector<std::size_t>& ShellWalk::next_shell() {
+  next_.clear();
+  for (std::size_t v : shell_) {
+    const VoxelCoord c = grid_.coord(v);
+    for (const VoxelCoord& d : graph_) {
+      const VoxelCoord n{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
+      if (!grid_.in_bounds(n)) continue;
+      const std::size_t ni = grid_.index(n);
+      if (visit_stamp_[ni] == walk_ || !grid_.inside(ni)) continue;
+      visit_stamp_[ni] = walk_;
+      next_.push_back(ni);
+    }
+  }
+  shell_.swap(next_);
+  ++distance_;
+  return shell_;
+}
+
+std::vector<VoxelComponent> ShellWalk::shell_components(Neighbourhood linking) {
+  const auto offsets = neighbour_offsets(linking);
+  const std::uint32_t member = ++label_;
+  const std::uint32_t labelled = ++label_;
+  for (std::size_t v : shell_) label_stamp_[v] = member;
+  std::vector<VoxelComponent> components;
+  for (std::size_t seed : shell_) {
+    if (label_stamp_[seed] != member) continue;
+    label_stamp_[seed] = labelled;
+    queue_.assign(1, seed);
+    VoxelComponent component;
+    Vec3 sum = Vec3::Zero();
+    for (std::size_t head = 0; head < queue_.size(); ++head) {
+      const VoxelCoord c = grid_.coord(queue_[head]);
+      sum += Vec3(c[0], c[1], c[2]);
+      for (const VoxelCoord& d : offsets) {
+        const VoxelCoord n{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
+        if (!grid_.in_bounds(n)) continue;
+        const std::size_t ni = grid_.index(n);
+        if (label_stamp_[ni] != member) continue;
+        label_stamp_[ni] = labelled;
+        queue_.push_back(ni);
+      }
+    }
+    component.count = queue_.size();
+    component.mean_coord = sum / static_cast<double>(component.count);
+    components.push_back(component);
+  }
+  std::stable_sort(components.begin(), components.end(),
+            [](const VoxelComponent& a, const VoxelComponent& b) { return a.count > b.count; });
+  return components;
+}
+
+}  // namespace splitprint::core::partition

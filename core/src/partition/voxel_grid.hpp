@@ -1,0 +1,99 @@
+#pragma once
+// Private to the partitioner: a ±1 voxelisation of a closed mesh and the voxel graph walks the tip
+// and T-junction detectors (§4.2, §4.3) run on it.
+
+#include <splitprint/core/mesh.hpp>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace splitprint::core::partition {
+
+using VoxelCoord = std::array<int, 3>;
+
+// A regular grid of cubic voxels; a voxel is inside (+1) when its centre is inside the mesh, else
+// outside (-1). Voxels beyond the grid read as outside.
+class VoxelGrid {
+ public:
+  VoxelGrid(VoxelCoord dims, const Vec3& origin, double spacing);
+
+  const VoxelCoord& dims() const { return dims_; }
+  double spacing() const { return spacing_; }
+  std::size_t size() const { return values_.size(); }
+
+  bool in_bounds(const VoxelCoord& c) const {
+    return c[0] >= 0 && c[1] >= 0 && c[2] >= 0 && c[0] < dims_[0] && c[1] < dims_[1] && c[2] < dims_[2];
+  }
+  // x varies fastest, then y, then z: a z column is strided by dims[0]*dims[1].
+  std::size_t index(const VoxelCoord& c) const {
+    return static_cast<std::size_t>(c[0]) +
+           static_cast<std::size_t>(dims_[0]) * (static_cast<std::size_t>(c[1]) +
+                                                  static_cast<std::size_t>(dims_[1]) * static_cast<std::size_t>(c[2]));
+  }
+  VoxelCoord coord(std::size_t index) const;
+  std::int8_t value(const VoxelCoord& c) const { return in_bounds(c) ? values_[index(c)] : std::int8_t{-1}; }
+  bool inside(const VoxelCoord& c) const { return value(c) > 0; }
+  bool inside(std::size_t index) const { return values_[index] > 0; }
+  void set(std::size_t index, std::int8_t v) { values_[index] = v; }
+  std::span<const std::int8_t> values() const { return values_; }
+
+  Vec3 centre(const VoxelCoord& c) const;
+  // Centre of a point given in fractional voxel coordinates (as an average of voxel coordinates is).
+  Vec3 centre(const Vec3& fractional) const;
+  // The voxel containing p, clamped into the grid.
+  VoxelCoord voxel_of(const Vec3& p) const;
+  std::size_t inside_count() const;
+  double voxel_volume() const { return spacing_ * spacing_ * spacing_; }
+
+ private:
+  VoxelCoord dims_;
+  Vec3 origin_;  // corner of voxel (0,0,0)
+  double spacing_;
+  std::vector<std::int8_t> values_;
+};
+
+// Voxelises a closed mesh with `resolution` voxels along its longest side by parity along z columns:
+// each column's ray through the voxel centres is intersected with the triangles above/below it
+// (bucketed by their xy bounds), with a consistent tie rule so that a ray through a shared edge
+// counts exactly one crossing. Throws InvalidMesh for an empty or flat mesh.
+VoxelGrid voxelise(const Mesh& mesh, int resolution = 100);
+
+enum class Neighbourhood { faces6, faces_edges18, all26 };
+std::span<const VoxelCoord> neighbour_offsets(Neighbourhood neighbourhood);
+
+// A connected set of voxels: how many and the mean of their coordinates.
+struct VoxelComponent {
+  std::size_t count = 0;
+  Vec3 mean_coord = Vec3::Zero();
+};
+
+// Breadth-first distance shells over the graph of inside voxels (edges between `graph` neighbours):
+// shell k holds the inside voxels at graph distance exactly k from the start. Reusable across starts
+// without clearing (visits are stamped per start).
+class ShellWalk {
+ public:
+  explicit ShellWalk(const VoxelGrid& grid, Neighbourhood graph = Neighbourhood::faces6);
+  void start(const VoxelCoord& voxel);  // the start voxel must be inside
+  // Advances to the next shell and returns it; empty once no voxel is farther away.
+  const std::vector<std::size_t>& next_shell();
+  int distance() const { return distance_; }
+  // Connected components of the current shell under `linking` neighbours, largest first.
+  std::vector<VoxelComponent> shell_components(Neighbourhood linking);
+
+ private:
+  const VoxelGrid& grid_;
+  std::span<const VoxelCoord> graph_;
+  std::vector<std::uint32_t> visit_stamp_;  // == walk_ when visited in the current walk
+  std::vector<std::uint32_t> label_stamp_;  // == label_ when labelled in the current component pass
+  std::uint32_t walk_ = 0;
+  std::uint32_t label_ = 0;
+  int distance_ = 0;
+  std::vector<std::size_t> shell_;
+  std::vector<std::size_t> next_;
+  std::vector<std::size_t> queue_;
+};
+
+}  // namespace splitprint::core::partition
