@@ -108,4 +108,21 @@ core::Mesh bicone(double radius, double lower_height, double upper_height, int s
   return core::mesh_from_soup(soup);
 }
 
+core::Mesh torus(double major, double minor, int n_major, int n_minor) {
+  TriangleSoup soup;
+  for (int i = 0; i < n_major; ++i) {
+    const double u = 2.0 * std::numbers::pi * i / n_major;
+    for (int j = 0; j < n_minor; ++j) {
+      const double v = 2.0 * std::numbers::pi * j / n_minor;
+      const double ring = major + minor * std::cos(v);
+      soup.vertices.emplace_back(ring * std::cos(u), ring * std::sin(u), minor * std::sin(v));
+    }
+  }
+  auto id = [&](int i, int j) { return (i % n_major) * n_minor + j % n_minor; };
+  for (int i = 0; i < n_major; ++i) {
+    for (int j = 0; j < n_minor; ++j) add_quad(soup, id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+  }
+  return core::mesh_from_soup(soup);
+}
+
 }  // namespace splitprint::test

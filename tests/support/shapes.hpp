@@ -28,4 +28,10 @@ core::Mesh upward_cone(double radius, double height, int segments);
 // and z = lower_height + upper_height (pointing up). Flat cones overhang at the lower one's faces.
 core::Mesh bicone(double radius, double lower_height, double upper_height, int segments);
 
+// A torus around the z axis: tube centre circle of radius `major` in the plane z = 0, tube radius
+// `minor`; n_major × n_minor quads (split into triangles). Vertex (i, j) sits at angles 2πi/n_major
+// around the axis and 2πj/n_minor around the tube (j = 0 on the outer equator), so with both counts
+// divisible by 4 there are vertices exactly at the top, bottom, inner and outer extremes.
+core::Mesh torus(double major, double minor, int n_major, int n_minor);
+
 }  // namespace splitprint::test

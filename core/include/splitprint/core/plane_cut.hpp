@@ -11,11 +11,23 @@ namespace splitprint::core {
 struct CutResult {
   std::vector<Mesh> above;  // connected components on the normal's side, each closed and oriented
   std::vector<Mesh> below;
+  // Area of the cap; both sides get the same cap surface, facing opposite ways.
+  double cap_area = 0.0;
 };
 
 // The input must be a closed, consistently oriented 2-manifold. The section is capped by a
 // constrained Delaunay triangulation of its loops (holes and islands handled). A plane that misses
 // the mesh yields the whole mesh on one side.
+// Vertices within 1e-6 of the bounding-box diagonal from the plane count as lying in it; faces
+// lying in the plane stay with the side their material is on. Where the material of one side
+// touches itself only at a point of the section, that point is duplicated so each part stays a
+// 2-manifold. Throws InvalidMesh when the input is not closed and oriented, or intersects itself
+// in the plane.
 CutResult plane_cut(const Mesh& mesh, const Plane& plane);
+
+// The section of the mesh by the plane, by the same splitting plane_cut uses: closed polylines (the
+// last point joins the first), each running counter-clockwise around the material seen from the
+// normal's side (so holes run clockwise). Empty when the plane misses the mesh or only grazes it.
+std::vector<std::vector<Vec3>> section_loops(const Mesh& mesh, const Plane& plane);
 
 }  // namespace splitprint::core

@@ -1,0 +1,197 @@
+#include "closed_components.hpp"
+#include "section_capping.hpp"
+
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/plane_cut.hpp>
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+namespace splitprint::core {
+
+namespace {
+
+using Triangle = std::array<int, 3>;
+using Segment = std::array<int, 2>;
+
+// Vertices closer to the plane than this fraction of the bounding-box diagonal count as lying in
+// it: they are shared by both sides instead of spawning sliver triangles next to a crossing point.
+// Crossing points then lie at least this far from every vertex (|d| <= edge length), which keeps
+// the pieces next to them well clear of degenerate.
+constexpr double kOnPlaneTolerance = 1e-6;
+
+// The input surface split along the plane. Point ids below the mesh's vertex count are its
+// vertices; the rest are edge crossings. Every input face goes whole to one side or is split
+// into pieces on both; a face lying in the plane goes to the side its material is on (its outward
+// normal points away from it), so the section is the same for both sides.
+struct SplitSurface {
+  std::vector<Vec3> points;
+  std::vector<Triangle> above;
+  std::vector<Triangle> below;
+  // The border of the part above, as directed edges: counter-clockwise around the material seen
+  // from the normal's side. The part below has the same border reversed.
+  std::vector<Segment> section;
+};
+
+SplitSurface split_surface(const Mesh& mesh, const Plane& plane, bool keep_pieces) {
+  SplitSurface out;
+  const std::size_t n_vertices = mesh.n_vertices();
+  out.points.assign(mesh.points(), mesh.points() + n_vertices);
+  if (n_vertices == 0) return out;
+
+  std::vector<double> distance(n_vertices);
+  Vec3 lo = out.points[0];
+  Vec3 hi = out.points[0];
+  for (std::size_t v = 0; v < n_vertices; ++v) {
+    const Vec3& p = out.points[v];
+    distance[v] = plane.signed_distance(p);
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double tolerance = kOnPlaneTolerance * (hi - lo).norm();
+  std::vector<signed char> side(n_vertices);
+  for (std::size_t v = 0; v < n_vertices; ++v) {
+    side[v] = distance[v] > tolerance ? 1 : distance[v] < -tolerance ? -1 : 0;
+  }
+
+  std::vector<int> crossing_of_edge(mesh.n_edges(), -1);
+  // The point where the halfedge's edge crosses the plane; its endpoints lie on opposite sides.
+  // Computed once per edge, from its upper end, so both faces of the edge share it exactly.
+  auto crossing = [&](Mesh::HalfedgeHandle h) {
+    int& id = crossing_of_edge[h.idx() >> 1];
+    if (id < 0) {
+      int a = mesh.from_vertex_handle(h).idx();
+      int b = mesh.to_vertex_handle(h).idx();
+      if (side[a] < 0) std::swap(a, b);
+      const double t = distance[a] / (distance[a] - distance[b]);
+      id = static_cast<int>(out.points.size());
+      out.points.push_back(out.points[a] + t * (out.points[b] - out.points[a]));
+    }
+    return id;
+  };
+  // Side of a face lying in the plane: that of its material, opposite to its outward normal. The
+  // corners are taken from the lowest id on, so the face and its neighbours agree to the last bit.
+  auto coplanar_side = [&](int a, int b, int c) {
+    while (a > b || a > c) {
+      std::swap(a, b);
+      std::swap(b, c);
+    }
+    const Vec3& pa = out.points[a];
+    return (out.points[b] - pa).cross(out.points[c] - pa).dot(plane.normal) > 0.0 ? -1 : 1;
+  };
+  // Side of the face across halfedge h, whose edge lies in the plane.
+  auto side_across = [&](Mesh::HalfedgeHandle h) {
+    const auto o = mesh.opposite_halfedge_handle(h);
+    const int a = mesh.from_vertex_handle(o).idx();
+    const int b = mesh.to_vertex_handle(o).idx();
+    const int c = mesh.to_vertex_handle(mesh.next_halfedge_handle(o)).idx();
+    return side[c] != 0 ? side[c] : coplanar_side(a, b, c);
+  };
+  auto emit = [&](int to_side, const Triangle& t) {
+    if (keep_pieces) (to_side > 0 ? out.above : out.below).push_back(t);
+  };
+  if (keep_pieces) {
+    out.above.reserve(mesh.n_faces() + 64);
+    out.below.reserve(mesh.n_faces() + 64);
+  }
+
+  for (auto f : mesh.faces()) {
+    const auto h0 = mesh.halfedge_handle(f);
+    const auto h1 = mesh.next_halfedge_handle(h0);
+    const auto h2 = mesh.next_halfedge_handle(h1);
+    const std::array<Mesh::HalfedgeHandle, 3> he{h0, h1, h2};  // he[k] runs from v[k] to v[k+1]
+    const Triangle v{mesh.from_vertex_handle(h0).idx(), mesh.to_vertex_handle(h0).idx(),
+                     mesh.to_vertex_handle(h1).idx()};
+    const std::array<int, 3> s{side[v[0]], side[v[1]], side[v[2]]};
+    const bool has_above = s[0] > 0 || s[1] > 0 || s[2] > 0;
+    const bool has_below = s[0] < 0 || s[1] < 0 || s[2] < 0;
+
+    if (!has_above || !has_below) {
+      const int face_side = has_above ? 1 : has_below ? -1 : coplanar_side(v[0], v[1], v[2]);
+      emit(face_side, v);
+      // Edges in the plane between a face above and one below border the section.
+      if (face_side > 0) {
+        for (int k = 0; k < 3; ++k) {
+          if (s[k] == 0 && s[(k + 1) % 3] == 0 && side_across(he[k]) < 0) {
+            out.section.push_back({v[k], v[(k + 1) % 3]});
+          }
+        }
+      }
+      continue;
+    }
+
+    const int zero = s[0] == 0 ? 0 : s[1] == 0 ? 1 : s[2] == 0 ? 2 : -1;
+    if (zero >= 0) {
+      // One vertex z in the plane, the opposite edge x-y crossing it at p: two triangles.
+      const int z = v[zero];
+      const int x = v[(zero + 1) % 3];
+      const int y = v[(zero + 2) % 3];
+      const int p = crossing(he[(zero + 1) % 3]);
+      const int x_side = s[(zero + 1) % 3];
+      emit(x_side, {z, x, p});
+      emit(-x_side, {z, p, y});
+      out.section.push_back(x_side > 0 ? Segment{p, z} : Segment{z, p});
+      continue;
+    }
+
+    // Vertex a alone on its side: a triangle a-p-q there, a quad p-b-c-q on the other side.
+    const int lone = s[0] != s[1] && s[0] != s[2] ? 0 : s[1] != s[0] ? 1 : 2;
+    const int a = v[lone];
+    const int b = v[(lone + 1) % 3];
+    const int c = v[(lone + 2) % 3];
+    const int p = crossing(he[lone]);
+    const int q = crossing(he[(lone + 2) % 3]);
+    const int a_side = s[lone];
+    emit(a_side, {a, p, q});
+    // The shorter diagonal keeps the quad's triangles well shaped.
+    if ((out.points[p] - out.points[c]).squaredNorm() <= (out.points[b] - out.points[q]).squaredNorm()) {
+      emit(-a_side, {p, b, c});
+      emit(-a_side, {p, c, q});
+    } else {
+      emit(-a_side, {p, b, q});
+      emit(-a_side, {b, c, q});
+    }
+    out.section.push_back(a_side > 0 ? Segment{p, q} : Segment{q, p});
+  }
+  return out;
+}
+
+double triangles_area(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles) {
+  double area = 0.0;
+  for (const auto& t : triangles) {
+    area += 0.5 * (points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]).norm();
+  }
+  return area;
+}
+
+}  // namespace
+
+CutResult plane_cut(const Mesh& mesh, const Plane& plane) {
+  SplitSurface split = split_surface(mesh, plane, /*keep_pieces=*/true);
+  const std::vector<Triangle> cap =
+      detail::triangulate_section(split.points, detail::chain_loops(split.section), plane);
+  // The cap faces down (outward) for the part above, up for the part below.
+  for (const Triangle& t : cap) {
+    split.above.push_back({t[0], t[2], t[1]});
+    split.below.push_back(t);
+  }
+  CutResult result;
+  result.cap_area = triangles_area(split.points, cap);
+  result.above = detail::closed_components(split.points, split.above);
+  result.below = detail::closed_components(split.points, split.below);
+  return result;
+}
+
+std::vector<std::vector<Vec3>> section_loops(const Mesh& mesh, const Plane& plane) {
+  const SplitSurface split = split_surface(mesh, plane, /*keep_pieces=*/false);
+  std::vector<std::vector<Vec3>> loops;
+  for (const auto& ids : detail::chain_loops(split.section)) {
+    auto& loop = loops.emplace_back();
+    loop.reserve(ids.size());
+    for (int id : ids) loop.push_back(split.points[id]);
+  }
+  return loops;
+}
+
+}  // namespace splitprint::core

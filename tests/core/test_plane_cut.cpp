@@ -1,0 +1,285 @@
+// Plane cut on small solids whose answers are known: exact volumes, part counts and cap areas, and
+// the degenerate placements (planes through vertices, along edges, containing faces, grazing,
+// missing) that a cut must survive.
+
+#include "shapes.hpp"
+
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/plane_cut.hpp>
+#include <splitprint/core/validate.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+namespace splitprint {
+namespace {
+
+using core::CutResult;
+using core::Mesh;
+using core::Plane;
+using core::Vec3;
+
+Plane plane(double nx, double ny, double nz, double d) {
+  return Plane::from_normal_offset(Vec3(nx, ny, nz), d);
+}
+
+double total_volume(const std::vector<Mesh>& parts) {
+  return std::accumulate(parts.begin(), parts.end(), 0.0,
+                         [](double sum, const Mesh& m) { return sum + core::signed_volume(m); });
+}
+
+// Halfedge structure of a closed 2-manifold: no boundary, triangles, opposite halfedges running
+// the other way, and every vertex's faces one fan. Then the independent soup validator agrees
+// (no degenerate, duplicate, open, non-manifold or inconsistent triangles, positive volume).
+void expect_closed_part(const Mesh& part) {
+  ASSERT_GT(part.n_faces(), 0u);
+  for (auto h : part.halfedges()) {
+    ASSERT_FALSE(part.is_boundary(h));
+    ASSERT_EQ(part.next_halfedge_handle(part.next_halfedge_handle(part.next_halfedge_handle(h))), h);
+    ASSERT_EQ(part.to_vertex_handle(h), part.from_vertex_handle(part.next_halfedge_handle(h)));
+    ASSERT_EQ(part.from_vertex_handle(part.opposite_halfedge_handle(h)), part.to_vertex_handle(h));
+    ASSERT_EQ(part.prev_halfedge_handle(part.next_halfedge_handle(h)), h);
+  }
+  std::vector<int> outgoing(part.n_vertices(), 0);
+  for (auto h : part.halfedges()) ++outgoing[part.from_vertex_handle(h).idx()];
+  for (auto v : part.vertices()) {
+    int fan = 0;
+    for (auto h : part.voh_range(v)) {
+      (void)h;
+      ++fan;
+    }
+    ASSERT_EQ(fan, outgoing[v.idx()]) << "vertex " << v.idx() << " has several fans";
+  }
+  const core::ValidationReport report = core::validate(core::soup_from_mesh(part));
+  EXPECT_TRUE(report.ok()) << ::testing::PrintToString(report.problems());
+  EXPECT_EQ(report.components, 1u);
+}
+
+void expect_closed_parts(const CutResult& cut) {
+  for (const Mesh& m : cut.above) expect_closed_part(m);
+  for (const Mesh& m : cut.below) expect_closed_part(m);
+}
+
+// Signed area of the section polylines (holes count negative), measured in the plane.
+double section_area(const Mesh& mesh, const Plane& p) {
+  double area = 0.0;
+  for (const auto& loop : core::section_loops(mesh, p)) {
+    Vec3 twice_area = Vec3::Zero();
+    for (std::size_t i = 0; i < loop.size(); ++i) twice_area += loop[i].cross(loop[(i + 1) % loop.size()]);
+    area += 0.5 * twice_area.dot(p.normal);
+  }
+  return area;
+}
+
+// The checks every cut must pass, returning the result for case-specific ones.
+CutResult checked_cut(const Mesh& mesh, const Plane& p) {
+  CutResult cut = core::plane_cut(mesh, p);
+  expect_closed_parts(cut);
+  const double volume = core::signed_volume(mesh);
+  EXPECT_NEAR(total_volume(cut.above) + total_volume(cut.below), volume, 1e-9 * volume);
+  EXPECT_NEAR(cut.cap_area, section_area(mesh, p), 1e-9 * (1.0 + cut.cap_area));
+  return cut;
+}
+
+TEST(PlaneCut, BoxAcrossTheMiddle) {
+  const Mesh b = test::box(2, 3, 4);
+  const CutResult cut = checked_cut(b, plane(0, 0, 1, 1));
+  ASSERT_EQ(cut.above.size(), 1u);
+  ASSERT_EQ(cut.below.size(), 1u);
+  EXPECT_NEAR(core::signed_volume(cut.above[0]), 18.0, 1e-12);
+  EXPECT_NEAR(core::signed_volume(cut.below[0]), 6.0, 1e-12);
+  EXPECT_NEAR(cut.cap_area, 6.0, 1e-12);
+  const auto top = core::bounding_box(cut.above[0]);
+  EXPECT_NEAR(top.min.z(), 1.0, 1e-12);
+  EXPECT_NEAR(top.max.z(), 4.0, 1e-12);
+}
+
+TEST(PlaneCut, ObliquePlaneCutsEveryWay) {
+  const Mesh b = test::box(1, 1, 1);
+  const CutResult cut = checked_cut(b, plane(0.3, -0.5, 0.8, 0.2));
+  EXPECT_EQ(cut.above.size(), 1u);
+  EXPECT_EQ(cut.below.size(), 1u);
+  EXPECT_GT(cut.cap_area, 0.0);
+}
+
+TEST(PlaneCut, DiagonalPlaneAlongEdges) {
+  // x = y contains two vertical box edges and the bottom and top faces' diagonals.
+  const Mesh b = test::box(2, 2, 2);
+  const CutResult cut = checked_cut(b, plane(1, -1, 0, 0));
+  ASSERT_EQ(cut.above.size(), 1u);
+  ASSERT_EQ(cut.below.size(), 1u);
+  EXPECT_NEAR(core::signed_volume(cut.above[0]), 4.0, 1e-12);
+  EXPECT_NEAR(core::signed_volume(cut.below[0]), 4.0, 1e-12);
+  EXPECT_NEAR(cut.cap_area, 4.0 * std::sqrt(2.0), 1e-12);
+}
+
+TEST(PlaneCut, PlaneThroughThreeVertices) {
+  // x + y + z = 2 passes exactly through three corners of the 2-cube: a corner tetrahedron below.
+  const Mesh b = test::box(2, 2, 2);
+  const CutResult cut = checked_cut(b, plane(1, 1, 1, 2));
+  ASSERT_EQ(cut.above.size(), 1u);
+  ASSERT_EQ(cut.below.size(), 1u);
+  EXPECT_NEAR(core::signed_volume(cut.below[0]), 4.0 / 3.0, 1e-12);
+  EXPECT_NEAR(cut.cap_area, 2.0 * std::sqrt(3.0), 1e-12);
+}
+
+TEST(PlaneCut, PlaneContainingFacesKeepsThemWithTheirMaterial) {
+  const Mesh b = test::box(1, 2, 3);
+  for (double d : {0.0, 3.0}) {
+    const CutResult cut = checked_cut(b, plane(0, 0, 1, d));
+    EXPECT_EQ(cut.above.size(), d == 0.0 ? 1u : 0u);
+    EXPECT_EQ(cut.below.size(), d == 0.0 ? 0u : 1u);
+    EXPECT_EQ(cut.cap_area, 0.0);
+    const Mesh& whole = d == 0.0 ? cut.above[0] : cut.below[0];
+    EXPECT_EQ(whole.n_faces(), b.n_faces());
+  }
+}
+
+TEST(PlaneCut, StepFaceInThePlane) {
+  // An L: the plane z = 1 contains the top of the long bar beside the upright cell.
+  const Mesh l = test::extruded_bitmap({"#  ", "###"}, 1.0, 1.0);
+  const CutResult cut = checked_cut(l, plane(0, 0, 1, 1));
+  ASSERT_EQ(cut.above.size(), 1u);
+  ASSERT_EQ(cut.below.size(), 1u);
+  EXPECT_NEAR(core::signed_volume(cut.above[0]), 1.0, 1e-12);
+  EXPECT_NEAR(core::signed_volume(cut.below[0]), 3.0, 1e-12);
+  EXPECT_NEAR(cut.cap_area, 1.0, 1e-12);
+  // Seen upside down the same plane has the step's faces on the other side.
+  const CutResult flipped = checked_cut(l, plane(0, 0, -1, -1));
+  ASSERT_EQ(flipped.below.size(), 1u);
+  EXPECT_NEAR(core::signed_volume(flipped.below[0]), 1.0, 1e-12);
+}
+
+TEST(PlaneCut, GrazingPlanesLeaveTheMeshWhole) {
+  const Mesh b = test::box(1, 1, 1);
+  const double volume = core::signed_volume(b);
+  // Touching the corner at the origin only, then the edge along z only, from below and above.
+  for (const Plane& p : {plane(1, 1, 1, 0), plane(1, 1, 0, 0), plane(-1, -1, -1, 0), plane(-1, -1, 0, 0)}) {
+    const CutResult cut = checked_cut(b, p);
+    const bool above = p.normal.x() > 0;
+    ASSERT_EQ(cut.above.size(), above ? 1u : 0u);
+    ASSERT_EQ(cut.below.size(), above ? 0u : 1u);
+    EXPECT_NEAR(core::signed_volume(above ? cut.above[0] : cut.below[0]), volume, 1e-12);
+    EXPECT_EQ(cut.cap_area, 0.0);
+    EXPECT_TRUE(core::section_loops(b, p).empty());
+  }
+}
+
+TEST(PlaneCut, GrazingTorusAlongACircle) {
+  // The plane z = minor touches the torus along its whole top circle of vertices.
+  const Mesh t = test::torus(3.0, 1.0, 32, 16);
+  const CutResult cut = checked_cut(t, plane(0, 0, 1, 1.0));
+  EXPECT_TRUE(cut.above.empty());
+  ASSERT_EQ(cut.below.size(), 1u);
+  EXPECT_EQ(cut.below[0].n_faces(), t.n_faces());
+}
+
+TEST(PlaneCut, MissingPlanesKeepEveryComponent) {
+  // A ring with a separate block in its hole: two components.
+  const Mesh m = test::extruded_bitmap({"#####", "#   #", "# # #", "#   #", "#####"}, 1.0, 2.0);
+  const CutResult high = checked_cut(m, plane(0, 0, 1, 10));
+  EXPECT_TRUE(high.above.empty());
+  EXPECT_EQ(high.below.size(), 2u);
+  const CutResult low = checked_cut(m, plane(0, 0, 1, -10));
+  EXPECT_EQ(low.above.size(), 2u);
+  EXPECT_TRUE(low.below.empty());
+}
+
+TEST(PlaneCut, RingAcrossItsHole) {
+  const Mesh ring = test::extruded_bitmap({"###", "# #", "###"}, 1.0, 1.0);
+  // Horizontally through the hole: an arch above, a cup below, a cap of two separate loops.
+  const CutResult across = checked_cut(ring, plane(0, 0, 1, 1.5));
+  EXPECT_EQ(across.above.size(), 1u);
+  EXPECT_EQ(across.below.size(), 1u);
+  EXPECT_EQ(core::section_loops(ring, plane(0, 0, 1, 1.5)).size(), 2u);
+  EXPECT_NEAR(across.cap_area, 2.0, 1e-12);
+  // Across the extrusion: the cap is a square with a square hole.
+  const CutResult through = checked_cut(ring, plane(0, 1, 0, 0.5));
+  EXPECT_EQ(through.above.size(), 1u);
+  EXPECT_EQ(through.below.size(), 1u);
+  EXPECT_NEAR(through.cap_area, 8.0, 1e-12);
+  EXPECT_NEAR(core::signed_volume(through.above[0]), 4.0, 1e-12);
+}
+
+TEST(PlaneCut, SectionLoopsRunAroundTheMaterial) {
+  const Mesh ring = test::extruded_bitmap({"###", "# #", "###"}, 1.0, 1.0);
+  const Plane p = plane(0, 1, 0, 0.5);
+  const auto loops = core::section_loops(ring, p);
+  ASSERT_EQ(loops.size(), 2u);
+  std::vector<double> areas;
+  for (const auto& loop : loops) {
+    Vec3 twice = Vec3::Zero();
+    for (std::size_t i = 0; i < loop.size(); ++i) twice += loop[i].cross(loop[(i + 1) % loop.size()]);
+    areas.push_back(0.5 * twice.dot(p.normal));
+    for (const Vec3& x : loop) EXPECT_NEAR(p.signed_distance(x), 0.0, 1e-12);
+  }
+  std::sort(areas.begin(), areas.end());
+  EXPECT_NEAR(areas[0], -1.0, 1e-12);  // the hole, clockwise
+  EXPECT_NEAR(areas[1], 9.0, 1e-12);   // the outline, counter-clockwise
+}
+
+TEST(PlaneCut, TwoProngsAboveOneBaseBelow) {
+  const Mesh u = test::extruded_bitmap({"# #", "###"}, 1.0, 1.0);
+  const CutResult cut = checked_cut(u, plane(0, 0, 1, 1.5));
+  EXPECT_EQ(cut.above.size(), 2u);
+  EXPECT_EQ(cut.below.size(), 1u);
+  for (const Mesh& prong : cut.above) EXPECT_NEAR(core::signed_volume(prong), 0.5, 1e-12);
+}
+
+TEST(PlaneCut, IslandInsideAHole) {
+  const Mesh m = test::extruded_bitmap({"#####", "#   #", "# # #", "#   #", "#####"}, 1.0, 2.0);
+  const Plane p = plane(0, 1, 0, 0.7);
+  const CutResult cut = checked_cut(m, p);
+  EXPECT_EQ(cut.above.size(), 2u);
+  EXPECT_EQ(cut.below.size(), 2u);
+  EXPECT_EQ(core::section_loops(m, p).size(), 3u);
+  EXPECT_NEAR(cut.cap_area, 25.0 - 9.0 + 1.0, 1e-12);
+}
+
+TEST(PlaneCut, SaddleVertexInThePlane) {
+  // The torus stood on its side: z = major - minor touches the top of the hole at a saddle vertex.
+  // Below, the material meets itself only at that point; each side must still be a 2-manifold.
+  Mesh t = test::torus(3.0, 1.0, 32, 16);
+  Eigen::Matrix3d stand_up;
+  stand_up << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  core::transform(t, stand_up, Vec3::Zero());
+  const CutResult cut = checked_cut(t, plane(0, 0, 1, 2.0));
+  EXPECT_EQ(cut.above.size(), 1u);
+  ASSERT_EQ(cut.below.size(), 1u);
+  int at_saddle = 0;
+  for (auto v : cut.below[0].vertices()) at_saddle += (cut.below[0].point(v) - Vec3(0, 0, 2)).norm() < 1e-9;
+  EXPECT_EQ(at_saddle, 2) << "one copy of the saddle vertex per fan below";
+}
+
+TEST(PlaneCut, TorusAtManyAngles) {
+  const Mesh t = test::torus(3.0, 1.0, 40, 20);
+  for (int i = 0; i < 24; ++i) {
+    const double a = 0.37 * i;
+    const Plane p = plane(std::cos(a) * std::sin(1.3 * a), std::sin(a) * std::sin(1.3 * a), std::cos(1.3 * a),
+                          -3.5 + 0.3 * i);
+    SCOPED_TRACE(i);
+    checked_cut(t, p);
+  }
+}
+
+TEST(PlaneCut, VerticesWithinToleranceCountAsInThePlane) {
+  // A cut a hair above the box's middle row of vertices shares them instead of making slivers.
+  const Mesh b = test::extruded_bitmap({"#", "#"}, 1.0, 1.0);
+  const CutResult cut = checked_cut(b, plane(0, 0, 1, 1.0 + 1e-12));
+  ASSERT_EQ(cut.above.size(), 1u);
+  ASSERT_EQ(cut.below.size(), 1u);
+  EXPECT_EQ(cut.above[0].n_vertices(), 8u);
+  EXPECT_EQ(cut.below[0].n_vertices(), 8u);
+}
+
+TEST(PlaneCut, OpenMeshIsRejected) {
+  Mesh b = test::box(1, 1, 1);
+  b.delete_face(*b.faces_begin(), false);
+  b.garbage_collection();
+  EXPECT_THROW(core::plane_cut(b, plane(0, 0, 1, 0.5)), core::InvalidMesh);
+}
+
+}  // namespace
+}  // namespace splitprint
