@@ -1,5 +1,6 @@
 #include "shapes.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -79,6 +80,73 @@ core::Mesh downward_cone(double radius, double height, int segments) {
     const int r1 = 2 + (i + 1) % segments;
     soup.triangles.push_back({0, r1, r0});
     soup.triangles.push_back({1, r0, r1});
+  }
+  return core::mesh_from_soup(soup);
+}
+
+core::Mesh extruded_convex_profile(const std::vector<std::array<double, 2>>& xz, double depth) {
+  const int n = static_cast<int>(xz.size());
+  if (n < 3) throw std::invalid_argument("extruded_convex_profile: fewer than 3 corners");
+  TriangleSoup soup;
+  for (double y : {0.0, depth}) {
+    for (const auto& [x, z] : xz) soup.vertices.emplace_back(x, y, z);
+  }
+  for (int i = 1; i + 1 < n; ++i) {
+    soup.triangles.push_back({0, i, i + 1});          // y = 0, facing -y
+    soup.triangles.push_back({n, n + i + 1, n + i});  // y = depth, facing +y
+  }
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    add_quad(soup, i, n + i, n + j, j);
+  }
+  return core::mesh_from_soup(soup);
+}
+
+core::Mesh bottom_heightfield_slab(const std::vector<std::vector<double>>& bottom, double cell,
+                                   double top) {
+  const int ny = static_cast<int>(bottom.size()) - 1;
+  const int nx = ny >= 0 ? static_cast<int>(bottom[0].size()) - 1 : -1;
+  if (nx < 1 || ny < 1) throw std::invalid_argument("bottom_heightfield_slab: needs a 2×2 grid");
+  TriangleSoup soup;
+  auto lower = [&](int i, int j) { return j * (nx + 1) + i; };
+  auto upper = [&](int i, int j) { return (ny + 1) * (nx + 1) + lower(i, j); };
+  for (int j = 0; j <= ny; ++j) {
+    if (static_cast<int>(bottom[j].size()) != nx + 1) {
+      throw std::invalid_argument("bottom_heightfield_slab: rows of different lengths");
+    }
+    for (int i = 0; i <= nx; ++i) {
+      if (bottom[j][i] >= top) throw std::invalid_argument("bottom_heightfield_slab: bottom above top");
+      soup.vertices.emplace_back(i * cell, j * cell, bottom[j][i]);
+    }
+  }
+  for (int j = 0; j <= ny; ++j) {
+    for (int i = 0; i <= nx; ++i) soup.vertices.emplace_back(i * cell, j * cell, top);
+  }
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      add_quad(soup, lower(i, j), lower(i, j + 1), lower(i + 1, j + 1), lower(i + 1, j));  // facing -z
+      add_quad(soup, upper(i, j), upper(i + 1, j), upper(i + 1, j + 1), upper(i, j + 1));  // facing +z
+    }
+  }
+  for (int i = 0; i < nx; ++i) {
+    add_quad(soup, lower(i, 0), lower(i + 1, 0), upper(i + 1, 0), upper(i, 0));      // y = 0
+    add_quad(soup, lower(i, ny), upper(i, ny), upper(i + 1, ny), lower(i + 1, ny));  // y = ny·cell
+  }
+  for (int j = 0; j < ny; ++j) {
+    add_quad(soup, lower(0, j), upper(0, j), upper(0, j + 1), lower(0, j + 1));      // x = 0
+    add_quad(soup, lower(nx, j), lower(nx, j + 1), upper(nx, j + 1), upper(nx, j));  // x = nx·cell
+  }
+  return core::mesh_from_soup(soup);
+}
+
+core::Mesh hollow_box(double sx, double sy, double sz, double wall) {
+  if (2 * wall >= std::min({sx, sy, sz})) throw std::invalid_argument("hollow_box: walls too thick");
+  TriangleSoup soup = core::soup_from_mesh(box(sx, sy, sz));
+  const TriangleSoup inner = core::soup_from_mesh(box(sx - 2 * wall, sy - 2 * wall, sz - 2 * wall));
+  const int offset = static_cast<int>(soup.vertices.size());
+  for (const Vec3& p : inner.vertices) soup.vertices.push_back(p + Vec3::Constant(wall));
+  for (const auto& t : inner.triangles) {
+    soup.triangles.push_back({offset + t[0], offset + t[2], offset + t[1]});  // facing into the void
   }
   return core::mesh_from_soup(soup);
 }

@@ -3,6 +3,7 @@
 
 #include <splitprint/core/mesh.hpp>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,22 @@ core::Mesh extruded_bitmap(const std::vector<std::string>& rows, double cell, do
 
 // A cone with its apex down at the origin and its flat base at z = height: a downward tip.
 core::Mesh downward_cone(double radius, double height, int segments);
+
+// A convex polygon drawn in the xz-plane (counter-clockwise with x to the right and z up) and
+// extruded along y from 0 to depth. Example, a ramp whose right side overhangs by 45°:
+//   {{0, 0}, {1, 0}, {2, 1}, {0, 1}}
+core::Mesh extruded_convex_profile(const std::vector<std::array<double, 2>>& xz, double depth);
+
+// A slab with a flat top at z = top over the grid [0, nx·cell] × [0, ny·cell] and a bottom that is a
+// height field: bottom[j][i] is the height at (i·cell, j·cell) (ny+1 rows of nx+1 values, all below
+// top). Zero heights rest on the bed; a dip surrounded by higher points hangs in the air, e.g. a
+// downward tip in the ceiling of a vault.
+core::Mesh bottom_heightfield_slab(const std::vector<std::vector<double>>& bottom, double cell,
+                                   double top);
+
+// The box [0,sx]×[0,sy]×[0,sz] with a closed box-shaped void inside, `wall` thick on every side
+// (two components: the outer surface, and the void's surface facing into the void).
+core::Mesh hollow_box(double sx, double sy, double sz, double wall);
 
 // A cone standing on its flat base at z = 0 with its apex up at z = height: an upward spike.
 core::Mesh upward_cone(double radius, double height, int segments);

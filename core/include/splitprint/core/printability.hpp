@@ -27,7 +27,9 @@ struct PrintabilityReport {
   std::vector<Mesh::FaceHandle> overhang_faces;
   double overhang_area = 0.0;
   double worst_angle_deg = 0.0;  // largest inner angle with the bed among faces off the bed
-  // SF: vertices and edges off the bed that are local height minima with material above.
+  // SF: vertices and edges off the bed that are local height minima with material above (the
+  // area-weighted normal of the faces around them points down). Vertices below the bed plane are
+  // unsupported too. Weighted area counts each judged face once, at the worse of its two scores.
   std::vector<Mesh::VertexHandle> unsupported_vertices;
   std::vector<Mesh::EdgeHandle> unsupported_edges;
   double weighted_violation_area = 0.0;  // 1 × overhang area + 100 × area at unsupported minima

@@ -1,0 +1,298 @@
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/mesh.hpp>
+#include <splitprint/core/printability.hpp>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <stdexcept>
+
+#include "shapes.hpp"
+
+using namespace splitprint;
+using core::Vec3;
+
+namespace {
+
+const Vec3 kUp{0, 0, 1};
+
+core::PrintabilityReport check(const core::Mesh& m, const Vec3& d, double theta,
+                               const core::PrintabilityTolerance& tol = {}) {
+  return core::check_printable(m, core::bed_plane(m, d), theta, tol);
+}
+
+std::set<std::array<double, 3>> positions(const core::Mesh& m,
+                                          const std::vector<core::Mesh::VertexHandle>& vs) {
+  std::set<std::array<double, 3>> out;
+  for (auto v : vs) out.insert({m.point(v).x(), m.point(v).y(), m.point(v).z()});
+  return out;
+}
+
+double area_around(const core::Mesh& m, core::Mesh::VertexHandle v) {
+  double a = 0.0;
+  for (auto f : m.vf_range(v)) a += core::face_area(m, f);
+  return a;
+}
+
+// The T of a letter standing on its stem: arms 1×1 sticking out at height 2..3.
+core::Mesh t_on_its_stem() { return test::extruded_bitmap({"###", " # ", " # "}, 1.0, 1.0); }
+
+}  // namespace
+
+TEST(BedPlane, LowestPlaneAlongTheDirection) {
+  const auto b = test::box(2, 3, 4);
+  const auto up = core::bed_plane(b, kUp);
+  EXPECT_EQ(up.normal, kUp);
+  EXPECT_DOUBLE_EQ(up.offset, 0.0);
+  const auto down = core::bed_plane(b, Vec3(0, 0, -5));  // normalised
+  EXPECT_EQ(down.normal, Vec3(0, 0, -1));
+  EXPECT_DOUBLE_EQ(down.offset, -4.0);
+  EXPECT_THROW(core::bed_plane(b, Vec3::Zero()), std::invalid_argument);
+  EXPECT_THROW(core::bed_plane(core::Mesh{}, kUp), core::InvalidMesh);
+}
+
+TEST(Printability, BoxIsPrintableUprightAndUpsideDown) {
+  const auto b = test::box(2, 3, 4);
+  for (const Vec3& d : {kUp, Vec3(0, 0, -1), Vec3(1, 0, 0)}) {
+    const auto r = check(b, d, 135);
+    EXPECT_TRUE(r.printable);
+    EXPECT_TRUE(r.overhang_faces.empty());
+    EXPECT_TRUE(r.unsupported_vertices.empty());
+    EXPECT_TRUE(r.unsupported_edges.empty());
+    EXPECT_DOUBLE_EQ(r.overhang_area, 0.0);
+    EXPECT_DOUBLE_EQ(r.weighted_violation_area, 0.0);
+    EXPECT_NEAR(r.worst_angle_deg, 90.0, 1e-9);  // the walls; the bed face is not judged
+  }
+}
+
+TEST(Printability, TiltedBoxOverhangsBeyondTheAngleOfItsLowFace) {
+  // Resting on an edge, tilted 30°: its two lower faces are at 150° and 120° from d.
+  const auto b = test::box(2, 3, 4);
+  const Vec3 d(0, std::sin(std::numbers::pi / 6), std::cos(std::numbers::pi / 6));
+  const auto r = check(b, d, 135);
+  EXPECT_FALSE(r.printable);
+  EXPECT_NEAR(r.worst_angle_deg, 150.0, 1e-9);  // the face z = 0, no longer on the bed
+  EXPECT_EQ(r.overhang_faces.size(), 2u);
+  EXPECT_NEAR(r.overhang_area, 6.0, 1e-9);
+  EXPECT_TRUE(check(b, d, 150).printable);
+}
+
+TEST(Printability, UprightLIsPrintableAndItsMirrorOverhangIsNot) {
+  const auto l = test::extruded_bitmap({"#  ", "#  ", "###"}, 1.0, 2.0);
+  EXPECT_TRUE(check(l, kUp, 135).printable);
+  EXPECT_TRUE(check(l, kUp, 91).printable);
+  const auto gamma = test::extruded_bitmap({"###", "#  ", "#  "}, 1.0, 2.0);
+  const auto r = check(gamma, kUp, 135);
+  EXPECT_FALSE(r.printable);
+  EXPECT_EQ(r.overhang_faces.size(), 4u);  // the underside of the arm, 2 cells × 2 triangles
+  EXPECT_NEAR(r.overhang_area, 4.0, 1e-12);
+  EXPECT_NEAR(r.worst_angle_deg, 180.0, 1e-9);
+}
+
+TEST(Printability, TOnItsStemHasOverhangsAndHangingCorners) {
+  const auto t = t_on_its_stem();
+  const auto r = check(t, kUp, 135);
+  EXPECT_FALSE(r.printable);
+  EXPECT_EQ(r.overhang_faces.size(), 4u);
+  EXPECT_NEAR(r.overhang_area, 2.0, 1e-12);
+  EXPECT_NEAR(r.worst_angle_deg, 180.0, 1e-9);
+  // The outer bottom corners of both arms hang; the corners at the stem rest on its walls.
+  const std::set<std::array<double, 3>> corners{{0, 0, 2}, {0, 1, 2}, {3, 0, 2}, {3, 1, 2}};
+  EXPECT_EQ(positions(t, r.unsupported_vertices), corners);
+  ASSERT_EQ(r.unsupported_edges.size(), 2u);  // the arms' outer bottom edges, along y
+  for (auto e : r.unsupported_edges) {
+    const auto h = t.halfedge_handle(e, 0);
+    const Vec3 a = t.point(t.from_vertex_handle(h));
+    const Vec3 b = t.point(t.to_vertex_handle(h));
+    EXPECT_EQ(a.x(), b.x());
+    EXPECT_EQ(a.z(), 2.0);
+    EXPECT_EQ(b.z(), 2.0);
+  }
+  // Even a printer that bridges anything (θ = 180) cannot start the arms in mid-air.
+  const auto any_angle = check(t, kUp, 180);
+  EXPECT_TRUE(any_angle.overhang_faces.empty());
+  EXPECT_FALSE(any_angle.printable);
+  // Upside down (the bar on the bed) or lying on its face, it prints.
+  EXPECT_TRUE(check(t, Vec3(0, 0, -1), 135).printable);
+  EXPECT_TRUE(check(t, Vec3(0, 1, 0), 135).printable);
+  EXPECT_TRUE(check(t, Vec3(0, -1, 0), 91).printable);
+}
+
+TEST(Printability, ResultsDoNotDependOnTheFrame) {
+  const auto t = t_on_its_stem();
+  const Eigen::Matrix3d rot =
+      Eigen::AngleAxisd(0.7, Vec3(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
+  auto turned = t;
+  core::transform(turned, rot, Vec3(5, -3, 11));
+  for (const Vec3& d : {kUp, Vec3(0, 0, -1), Vec3(0, 1, 0), Vec3(1, 1, 1).normalized()}) {
+    const auto a = check(t, d, 135);
+    const auto b = check(turned, rot * d, 135);
+    EXPECT_EQ(a.printable, b.printable);
+    EXPECT_EQ(a.overhang_faces.size(), b.overhang_faces.size());
+    EXPECT_EQ(a.unsupported_vertices.size(), b.unsupported_vertices.size());
+    EXPECT_EQ(a.unsupported_edges.size(), b.unsupported_edges.size());
+    EXPECT_NEAR(a.overhang_area, b.overhang_area, 1e-9);
+    EXPECT_NEAR(a.worst_angle_deg, b.worst_angle_deg, 1e-6);
+    EXPECT_NEAR(a.weighted_violation_area, b.weighted_violation_area, 1e-7);
+  }
+}
+
+TEST(Printability, ConeOnItsTipIsSupportedByTheBedButNotInTheAir) {
+  // Each side face rises from the tip to a rim chord at distance cos(π/32) from the axis:
+  // about 108.4° from the build direction.
+  const auto cone = test::downward_cone(1.0, 3.0, 32);
+  const auto standing = check(cone, kUp, 135);
+  EXPECT_TRUE(standing.printable);
+  const double side_angle = 90.0 + std::atan(std::cos(std::numbers::pi / 32) / 3.0) * 180 / std::numbers::pi;
+  EXPECT_NEAR(standing.worst_angle_deg, side_angle, 1e-9);
+  EXPECT_FALSE(check(cone, kUp, 100).printable);
+  // The same cone above the bed: its tip is a local minimum with material above.
+  const auto lifted = core::check_printable(cone, core::Plane{kUp, -1.0}, 135);
+  EXPECT_FALSE(lifted.printable);
+  EXPECT_TRUE(lifted.overhang_faces.empty());
+  ASSERT_EQ(lifted.unsupported_vertices.size(), 1u);
+  EXPECT_EQ(cone.point(lifted.unsupported_vertices[0]), Vec3::Zero());
+  EXPECT_NEAR(lifted.weighted_violation_area,
+              100.0 * area_around(cone, lifted.unsupported_vertices[0]), 1e-9);
+}
+
+TEST(Printability, TipInAVaultCeilingIsUnsupportedThoughNoFaceOverhangs) {
+  // The paper's Figure 3 convex arch: the ceiling dips to a tip at height 1 from a ring at 2-2.5.
+  const auto vault = test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
+                                                    {0, 2.5, 2, 2.5, 0},
+                                                    {0, 2, 1, 2, 0},
+                                                    {0, 2.5, 2, 2.5, 0},
+                                                    {0, 0, 0, 0, 0}},
+                                                   1.0, 3.0);
+  const auto r = check(vault, kUp, 150);
+  EXPECT_TRUE(r.overhang_faces.empty());
+  // The steepest ceiling faces, between the ring's corners and middles, have normal (±½, ±½, -1).
+  EXPECT_NEAR(r.worst_angle_deg, std::acos(-std::sqrt(2.0 / 3.0)) * 180 / std::numbers::pi, 1e-9);
+  EXPECT_FALSE(r.printable);
+  ASSERT_EQ(r.unsupported_vertices.size(), 1u);
+  EXPECT_EQ(vault.point(r.unsupported_vertices[0]), Vec3(2, 2, 1));
+  EXPECT_TRUE(r.unsupported_edges.empty());
+  EXPECT_NEAR(r.weighted_violation_area, 100.0 * area_around(vault, r.unsupported_vertices[0]),
+              1e-9);
+  // Upside down the ceiling is a floor of valleys and hills, all printable.
+  EXPECT_TRUE(check(vault, Vec3(0, 0, -1), 150).printable);
+}
+
+TEST(Printability, DomeCeilingRisingToItsCentreIsSupported) {
+  const auto dome = test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
+                                                   {0, 1.5, 2, 1.5, 0},
+                                                   {0, 2, 2.5, 2, 0},
+                                                   {0, 1.5, 2, 1.5, 0},
+                                                   {0, 0, 0, 0, 0}},
+                                                  1.0, 3.0);
+  const auto r = check(dome, kUp, 150);  // the steepest ceiling faces are at 144.7°
+  EXPECT_TRUE(r.printable);
+  EXPECT_TRUE(r.unsupported_vertices.empty());
+  EXPECT_FALSE(check(dome, kUp, 140).printable);
+}
+
+TEST(Printability, LowestEdgeOfAConvexArchIsUnsupported) {
+  // A vault whose ceiling is a V along y with its horizontal bottom edge at height 1.
+  const std::vector<double> v_profile{0, 2, 1, 2, 0};
+  const auto arch = test::bottom_heightfield_slab({v_profile, v_profile, v_profile}, 1.0, 3.0);
+  const auto r = check(arch, kUp, 150);
+  EXPECT_TRUE(r.overhang_faces.empty());
+  EXPECT_FALSE(r.printable);
+  EXPECT_EQ(positions(arch, r.unsupported_vertices),
+            (std::set<std::array<double, 3>>{{2, 0, 1}, {2, 1, 1}, {2, 2, 1}}));
+  EXPECT_EQ(r.unsupported_edges.size(), 2u);
+  // Tilted along y, the edge is no longer horizontal: only its lowest end hangs.
+  const auto sloped = test::bottom_heightfield_slab(
+      {{0, 2, 1, 2, 0}, {0, 2, 1.2, 2, 0}, {0, 2, 1.4, 2, 0}}, 1.0, 3.0);
+  const auto s = check(sloped, kUp, 150);
+  EXPECT_TRUE(s.unsupported_edges.empty());
+  EXPECT_EQ(positions(sloped, s.unsupported_vertices),
+            (std::set<std::array<double, 3>>{{2, 0, 1}}));
+}
+
+TEST(Printability, BridgeOfAnArchHangsAboveTheBed) {
+  const auto arch = test::extruded_bitmap({"#####", "#   #", "#   #"}, 1.0, 1.0);
+  const auto r = check(arch, kUp, 150);
+  EXPECT_FALSE(r.printable);
+  EXPECT_EQ(r.overhang_faces.size(), 6u);  // the ceiling under the bridge, 3 cells
+  EXPECT_NEAR(r.overhang_area, 3.0, 1e-12);
+  // Away from the legs, the ceiling's vertices and edges have nothing below them.
+  EXPECT_EQ(positions(arch, r.unsupported_vertices),
+            (std::set<std::array<double, 3>>{{2, 0, 2}, {2, 1, 2}, {3, 0, 2}, {3, 1, 2}}));
+  EXPECT_EQ(r.unsupported_edges.size(), 5u);  // 4 sides of the inner square and its diagonal
+  EXPECT_GT(r.weighted_violation_area, 100.0 * 1.0);  // at least the middle ceiling cell
+}
+
+TEST(Printability, FortyFiveDegreeOverhangSitsExactlyAtThetaOneThirtyFive) {
+  const auto ramp = test::extruded_convex_profile({{0, 0}, {1, 0}, {2, 1}, {0, 1}}, 3.0);
+  const auto at = check(ramp, kUp, 135);
+  EXPECT_TRUE(at.printable);
+  EXPECT_NEAR(at.worst_angle_deg, 135.0, 1e-9);
+  EXPECT_TRUE(check(ramp, kUp, 136).printable);
+  const auto below = check(ramp, kUp, 134);
+  EXPECT_FALSE(below.printable);
+  EXPECT_EQ(below.overhang_faces.size(), 2u);
+  EXPECT_NEAR(below.overhang_area, std::sqrt(2.0) * 3.0, 1e-12);
+  EXPECT_NEAR(below.weighted_violation_area, below.overhang_area, 1e-12);  // no hanging vertex
+  EXPECT_TRUE(below.unsupported_vertices.empty());
+}
+
+TEST(Printability, PaperToleranceAcceptsATinyOverhangThatStrictRejects) {
+  // A 10.15-wide plate with a 45° chamfer 0.15 high at its bottom right, checked at θ = 130.
+  const auto small = test::extruded_convex_profile(
+      {{0, 0}, {10, 0}, {10.15, 0.15}, {10.15, 10}, {0, 10}}, 0.4);
+  const double chamfer_area = 0.15 * std::sqrt(2.0) * 0.4;
+  const auto paper = core::PrintabilityTolerance::paper(10.15);
+  const auto strict = check(small, kUp, 130);
+  EXPECT_FALSE(strict.printable);
+  EXPECT_NEAR(strict.overhang_area, chamfer_area, 1e-12);
+  const auto lenient = check(small, kUp, 130, paper);
+  EXPECT_TRUE(lenient.printable);  // 0.085 < 0.001 · 10.15²
+  EXPECT_NEAR(lenient.weighted_violation_area, chamfer_area, 1e-12);
+  EXPECT_EQ(lenient.overhang_faces.size(), 2u);
+
+  // A chamfer entirely within 1% of L above the bed is exempt.
+  const auto exempt = test::extruded_convex_profile(
+      {{0, 0}, {10, 0}, {10.05, 0.05}, {10.05, 10}, {0, 10}}, 0.4);
+  EXPECT_FALSE(check(exempt, kUp, 130).printable);
+  const auto e = check(exempt, kUp, 130, core::PrintabilityTolerance::paper(10.05));
+  EXPECT_TRUE(e.printable);
+  EXPECT_TRUE(e.overhang_faces.empty());
+  EXPECT_DOUBLE_EQ(e.weighted_violation_area, 0.0);
+
+  // A larger chamfer exceeds the allowance.
+  const auto large = test::extruded_convex_profile(
+      {{0, 0}, {10, 0}, {10.6, 0.6}, {10.6, 10}, {0, 10}}, 0.4);
+  EXPECT_FALSE(check(large, kUp, 130, core::PrintabilityTolerance::paper(10.6)).printable);
+}
+
+TEST(Printability, PaperToleranceWeighsHangingVerticesAHundredfold) {
+  const auto t = t_on_its_stem();
+  const auto r = check(t, kUp, 135, core::PrintabilityTolerance::paper(3.0));
+  EXPECT_FALSE(r.printable);
+  // Every overhanging face touches a hanging corner, so all of them count 100 times.
+  EXPECT_GE(r.weighted_violation_area, 100.0 * r.overhang_area);
+  // Scaled up a thousandfold, the same hanging corners are still far beyond the allowance.
+  auto big = t;
+  core::scale_uniform(big, 1000.0);
+  EXPECT_FALSE(check(big, kUp, 135, core::PrintabilityTolerance::paper(3000.0)).printable);
+}
+
+TEST(Printability, VerticesBelowTheBedAreUnsupported) {
+  const auto b = test::box(1, 1, 1);
+  const auto r = core::check_printable(b, core::Plane{kUp, 0.5}, 135);
+  EXPECT_FALSE(r.printable);
+  EXPECT_EQ(r.unsupported_vertices.size(), 4u);
+}
+
+TEST(Printability, RejectsMeaninglessAngles) {
+  const auto b = test::box(1, 1, 1);
+  const auto bed = core::bed_plane(b, kUp);
+  EXPECT_THROW(core::check_printable(b, bed, 0.0), std::invalid_argument);
+  EXPECT_THROW(core::check_printable(b, bed, 181.0), std::invalid_argument);
+  EXPECT_THROW(core::check_printable(b, bed, std::nan("")), std::invalid_argument);
+}
