@@ -15,4 +15,6 @@ class CommandFailed : public std::runtime_error {
   int exit_code;
 };
 
+void add_sim_command(CLI::App& app);
+
 }  // namespace splitprint::cli
