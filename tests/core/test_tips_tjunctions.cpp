@@ -6,6 +6,8 @@
 #include "shapes.hpp"
 
 #include <splitprint/core/errors.hpp>
+#include <splitprint/core/plane_cut.hpp>
+#include <splitprint/core/printability.hpp>
 
 #include <gtest/gtest.h>
 
@@ -125,6 +127,13 @@ TEST(TipExtraction, BiconeLowerHalfPrintsUpsideDown) {
     ASSERT_TRUE(proposal->build_direction);
     EXPECT_GT(proposal->build_direction->dot(-Vec3::UnitZ()), 0.9999);
     EXPECT_NEAR(proposal->extracted_volume, signed_volume(m) / 2, 1e-6 * signed_volume(m));
+
+    const CutResult cut = plane_cut(m, proposal->plane);
+    ASSERT_EQ(cut.above.size(), 1u);
+    const Mesh& lower = cut.above.front();
+    const auto report = check_printable(lower, bed_plane(lower, *proposal->build_direction), theta);
+    EXPECT_TRUE(report.printable) << theta;
+    EXPECT_FALSE(check_printable(m, bed_plane(m, Vec3::UnitZ()), theta).printable);
   }
 }
 
@@ -144,6 +153,73 @@ TEST(TipExtraction, TiltedBiconeFindsItsAxis) {
   EXPECT_GT(proposal->build_direction->dot(down_axis), std::cos(3.0 * std::numbers::pi / 180));
   EXPECT_GT(proposal->extracted_volume, 0.9 * signed_volume(m) / 2);
   EXPECT_LT(proposal->extracted_volume, 1.02 * signed_volume(m) / 2);
+  const CutResult cut = plane_cut(m, proposal->plane);
+  ASSERT_EQ(cut.above.size(), 1u);
+  const Mesh& tip_part = cut.above.front();
+  EXPECT_TRUE(check_printable(tip_part, bed_plane(tip_part, *proposal->build_direction), 150).printable);
+}
+
+// A wide bar on a thin stem (Figure 8's configuration): bar 150 × 30 × 30 over z ∈ [50, 80], stem
+// 10 × 30 over x ∈ [70, 80], z ∈ [0, 50].
+Mesh bar_on_thin_stem() {
+  return test::extruded_bitmap({"###############", "###############", "###############", "       #       ",
+                                "       #       ", "       #       ", "       #       ", "       #       "},
+                               10, 30);
+}
+
+TEST(TJunctions, NoneInConvexSolids) {
+  // Shells around points near a convex corner leave a small patch in the corner: it ends at once,
+  // unlike a branch, and is not a junction.
+  EXPECT_TRUE(detect_t_junctions(box(10, 20, 30), context(150, 30)).empty());
+  EXPECT_TRUE(detect_t_junctions(test::bicone(20, 8, 8, 48), context(150, 40)).empty());
+}
+
+TEST(TJunctions, ThreeEqualArmsAreNoJunction) {
+  // Around the joint of a T whose arms are equally thick the shell splits into three similar
+  // components: no ratio of 3, as the paper's criterion intends (its junctions join a narrow
+  // primitive to a wide one).
+  const Mesh t = test::extruded_bitmap({"#######", "   #   ", "   #   ", "   #   "}, 10, 10);
+  EXPECT_TRUE(detect_t_junctions(t, context(150, 70)).empty());
+}
+
+TEST(TJunctions, ThinStemUnderAWideBar) {
+  const auto junctions = detect_t_junctions(bar_on_thin_stem(), context(150, 150));
+  ASSERT_FALSE(junctions.empty());
+  for (const TJunction& j : junctions) {
+    // The narrow component lies across the stem below the joint, the wide one in the bar.
+    EXPECT_GT(j.narrow_centre.x(), 70.0);
+    EXPECT_LT(j.narrow_centre.x(), 80.0);
+    EXPECT_LT(j.narrow_centre.z(), 50.0);
+    EXPECT_GT(j.narrow_centre.z(), 50.0 - 20 * 1.5);  // within the largest shell radius (20 voxels)
+    EXPECT_GT(j.wide_centre.z(), 50.0);
+  }
+}
+
+TEST(TJunctions, SplitSeparatesTheStemFromTheBar) {
+  const Mesh t = bar_on_thin_stem();
+  const double stem_volume = 10.0 * 30.0 * 50.0;
+  const double bar_volume = 150.0 * 30.0 * 30.0;
+  for (double theta : {135.0, 150.0}) {
+    const auto ctx = context(theta, 150);
+    Rng rng(5);
+    const auto junctions = detect_t_junctions(t, ctx);
+    ASSERT_FALSE(junctions.empty());
+    const auto proposal = split_t_junction(t, junctions.front(), ctx, rng);
+    ASSERT_TRUE(proposal);
+    EXPECT_FALSE(proposal->build_direction);  // the stem side's printability is not known
+    EXPECT_GT(proposal->plane.signed_distance(proposal->anchor) * proposal->extracted_side, 0.0);
+
+    const CutResult cut = plane_cut(t, proposal->plane);
+    const auto& extracted = proposal->extracted_side > 0 ? cut.above : cut.below;
+    const auto& rest = proposal->extracted_side > 0 ? cut.below : cut.above;
+    ASSERT_EQ(extracted.size(), 1u);
+    ASSERT_EQ(rest.size(), 1u);
+    // Most of the stem comes off; the bar stays whole on the other side.
+    EXPECT_GT(signed_volume(extracted.front()), 0.6 * stem_volume);
+    EXPECT_LT(signed_volume(extracted.front()), 1.001 * stem_volume);
+    EXPECT_GT(signed_volume(rest.front()), bar_volume);
+    EXPECT_NEAR(proposal->extracted_volume, signed_volume(extracted.front()), 0.05 * stem_volume);
+  }
 }
 
 }  // namespace

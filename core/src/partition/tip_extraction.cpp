@@ -74,7 +74,7 @@ Vec3 tip_direction(const VoxelGrid& grid, const VoxelCoord& c, int level) {
   for (int l = level; l >= 0; --l) {
     const int step = 1 << l;
     Vec3 into = Vec3::Zero();
-    for (const VoxelCoord& d : neighbour_offsets(Neighbourhood::all26)) {
+    for (const VoxelCoord& d : neighbour_offsets26()) {
       if (grid.inside(VoxelCoord{c[0] + step * d[0], c[1] + step * d[1], c[2] + step * d[2]})) {
         into += Vec3(d[0], d[1], d[2]).normalized();
       }
@@ -119,7 +119,7 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
     if (!(response[i] >= kThreshold)) continue;
     const VoxelCoord c = grid.coord(i);
     bool maximum = true;
-    for (const VoxelCoord& d : neighbour_offsets(Neighbourhood::all26)) {
+    for (const VoxelCoord& d : neighbour_offsets26()) {
       const VoxelCoord nb{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
       if (grid.in_bounds(nb) && beats(grid.index(nb), i)) {
         maximum = false;

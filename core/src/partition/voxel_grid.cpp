@@ -151,86 +151,129 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution) {
   return grid;
 }
 
-std::span<const VoxelCoord> neighbour_offsets(Neighbourhood neighbourhood) {
-  // Ordered by the number of non-zero components, so each neighbourhood is a prefix of all26.
+std::span<const VoxelCoord> neighbour_offsets26() {
   static const std::vector<VoxelCoord> offsets = [] {
     std::vector<VoxelCoord> all;
-    for (int nonzero = 1; nonzero <= 3; ++nonzero) {
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx)
-            if ((dx != 0) + (dy != 0) + (dz != 0) == nonzero) all.push_back({dx, dy, dz});
-    }
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if (dx != 0 || dy != 0 || dz != 0) all.push_back({dx, dy, dz});
     return all;
   }();
-  const std::span<const VoxelCoord> all(offsets);
-  switch (neighbourhood) {
-    case Neighbourhood::faces6: return all.first(6);
-    case Neighbourhood::faces_edges18: return all.first(18);
-    case Neighbourhood::all26: return all;
-  }
-  return all;
+  return offsets;
 }
 
-ShellWalk::ShellWalk(const VoxelGrid& grid, Neighbourhood graph)
-    : grid_(grid), graph_(neighbour_offsets(graph)), visit_stamp_(grid.size(), 0), label_stamp_(grid.size(), 0) {}
+ShellWalk::ShellWalk(const VoxelGrid& grid)
+    : padded_{grid.dims()[0] + 2, grid.dims()[1] + 2, grid.dims()[2] + 2} {
+  const auto px = static_cast<std::size_t>(padded_[0]);
+  const auto pxy = px * static_cast<std::size_t>(padded_[1]);
+  inside_.assign(pxy * static_cast<std::size_t>(padded_[2]), 0);
+  const VoxelCoord& n = grid.dims();
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x)
+        if (grid.inside(VoxelCoord{x, y, z}))
+          inside_[static_cast<std::size_t>(x + 1) + px * static_cast<std::size_t>(y + 1) +
+                  pxy * static_cast<std::size_t>(z + 1)] = 1;
+  visit_stamp_.assign(inside_.size(), 0);
+  label_stamp_.assign(inside_.size(), 0);
+  const auto sx = std::ptrdiff_t{1};
+  const auto sy = static_cast<std::ptrdiff_t>(px);
+  const auto sz = static_cast<std::ptrdiff_t>(pxy);
+  steps_ = {sx, -sx, sy, -sy, sz, -sz};
+  links_ = {sx + sy, sx - sy, -sx + sy, -sx - sy, sx + sz, sx - sz,
+            -sx + sz, -sx - sz, sy + sz, sy - sz, -sy + sz, -sy - sz};
+}
+
+VoxelCoord ShellWalk::unpad(std::size_t padded_index) const {
+  const auto px = static_cast<std::size_t>(padded_[0]);
+  const auto py = static_cast<std::size_t>(padded_[1]);
+  return {static_cast<int>(padded_index % px) - 1, static_cast<int>((padded_index / px) % py) - 1,
+          static_cast<int>(padded_index / (px * py)) - 1};
+}
 
 void ShellWalk::start(const VoxelCoord& voxel) {
   ++walk_;
   distance_ = 0;
-  shell_.assign(1, grid_.index(voxel));
+  const auto px = static_cast<std::size_t>(padded_[0]);
+  const auto pxy = px * static_cast<std::size_t>(padded_[1]);
+  shell_.assign(1, static_cast<std::size_t>(voxel[0] + 1) + px * static_cast<std::size_t>(voxel[1] + 1) +
+                       pxy * static_cast<std::size_t>(voxel[2] + 1));
   visit_stamp_[shell_.front()] = walk_;
 }
 
-const std::vector<std::size_t>& ShellWalk::next_shell() {
+std::size_t ShellWalk::next_shell() {
   next_.clear();
   for (std::size_t v : shell_) {
-    const VoxelCoord c = grid_.coord(v);
-    for (const VoxelCoord& d : graph_) {
-      const VoxelCoord n{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
-      if (!grid_.in_bounds(n)) continue;
-      const std::size_t ni = grid_.index(n);
-      if (visit_stamp_[ni] == walk_ || !grid_.inside(ni)) continue;
-      visit_stamp_[ni] = walk_;
-      next_.push_back(ni);
+    for (std::ptrdiff_t step : steps_) {
+      const std::size_t n = v + static_cast<std::size_t>(step);
+      if (!inside_[n] || visit_stamp_[n] == walk_) continue;
+      visit_stamp_[n] = walk_;
+      next_.push_back(n);
     }
   }
   shell_.swap(next_);
   ++distance_;
-  return shell_;
+  return shell_.size();
 }
 
-std::vector<VoxelComponent> ShellWalk::shell_components(Neighbourhood linking) {
-  const auto offsets = neighbour_offsets(linking);
+const std::vector<VoxelComponent>& ShellWalk::shell_components() {
   const std::uint32_t member = ++label_;
   const std::uint32_t labelled = ++label_;
   for (std::size_t v : shell_) label_stamp_[v] = member;
-  std::vector<VoxelComponent> components;
+  components_.clear();
+  std::size_t used = 0;
   for (std::size_t seed : shell_) {
     if (label_stamp_[seed] != member) continue;
+    if (component_voxels_.size() <= used) component_voxels_.emplace_back();
+    std::vector<std::size_t>& voxels = component_voxels_[used++];
     label_stamp_[seed] = labelled;
-    queue_.assign(1, seed);
-    VoxelComponent component;
+    voxels.assign(1, seed);
     Vec3 sum = Vec3::Zero();
-    for (std::size_t head = 0; head < queue_.size(); ++head) {
-      const VoxelCoord c = grid_.coord(queue_[head]);
+    for (std::size_t head = 0; head < voxels.size(); ++head) {
+      const std::size_t v = voxels[head];
+      const VoxelCoord c = unpad(v);
       sum += Vec3(c[0], c[1], c[2]);
-      for (const VoxelCoord& d : offsets) {
-        const VoxelCoord n{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
-        if (!grid_.in_bounds(n)) continue;
-        const std::size_t ni = grid_.index(n);
-        if (label_stamp_[ni] != member) continue;
-        label_stamp_[ni] = labelled;
-        queue_.push_back(ni);
+      for (std::ptrdiff_t link : links_) {
+        const std::size_t n = v + static_cast<std::size_t>(link);
+        if (label_stamp_[n] != member) continue;
+        label_stamp_[n] = labelled;
+        voxels.push_back(n);
       }
     }
-    component.count = queue_.size();
-    component.mean_coord = sum / static_cast<double>(component.count);
-    components.push_back(component);
+    components_.push_back({voxels.size(), sum / static_cast<double>(voxels.size())});
   }
-  std::stable_sort(components.begin(), components.end(),
-            [](const VoxelComponent& a, const VoxelComponent& b) { return a.count > b.count; });
-  return components;
+  // Largest first; order_ maps a sorted position back to its voxel list.
+  order_.resize(components_.size());
+  for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = i;
+  std::stable_sort(order_.begin(), order_.end(),
+                   [&](std::size_t a, std::size_t b) { return components_[a].count > components_[b].count; });
+  sorted_.clear();
+  for (std::size_t i : order_) sorted_.push_back(components_[i]);
+  return sorted_;
+}
+
+int ShellWalk::reach_beyond(std::size_t index, int limit) {
+  const std::uint32_t probe = ++label_;
+  queue_ = component_voxels_.at(order_.at(index));
+  for (std::size_t v : queue_) label_stamp_[v] = probe;
+  int depth = 0;
+  while (depth < limit) {
+    next_.clear();
+    for (std::size_t v : queue_) {
+      for (std::ptrdiff_t step : steps_) {
+        const std::size_t n = v + static_cast<std::size_t>(step);
+        // Only voxels farther than the current shell: the walk has not reached them.
+        if (!inside_[n] || visit_stamp_[n] == walk_ || label_stamp_[n] == probe) continue;
+        label_stamp_[n] = probe;
+        next_.push_back(n);
+      }
+    }
+    if (next_.empty()) break;
+    queue_.swap(next_);
+    ++depth;
+  }
+  return depth;
 }
 
 }  // namespace splitprint::core::partition

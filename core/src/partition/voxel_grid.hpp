@@ -61,8 +61,8 @@ class VoxelGrid {
 // counts exactly one crossing. Throws InvalidMesh for an empty or flat mesh.
 VoxelGrid voxelise(const Mesh& mesh, int resolution = 100);
 
-enum class Neighbourhood { faces6, faces_edges18, all26 };
-std::span<const VoxelCoord> neighbour_offsets(Neighbourhood neighbourhood);
+// The 26 offsets to a voxel's neighbours across faces, edges and corners.
+std::span<const VoxelCoord> neighbour_offsets26();
 
 // A connected set of voxels: how many and the mean of their coordinates.
 struct VoxelComponent {
@@ -70,30 +70,44 @@ struct VoxelComponent {
   Vec3 mean_coord = Vec3::Zero();
 };
 
-// Breadth-first distance shells over the graph of inside voxels (edges between `graph` neighbours):
-// shell k holds the inside voxels at graph distance exactly k from the start. Reusable across starts
-// without clearing (visits are stamped per start).
+// Breadth-first distance shells over the 6-connected graph of inside voxels: shell k holds the inside
+// voxels at graph distance exactly k from the start. Reusable across starts without clearing (visits
+// are stamped per start). Works on a copy of the grid padded by one outside voxel, so the walks need
+// no bounds checks.
 class ShellWalk {
  public:
-  explicit ShellWalk(const VoxelGrid& grid, Neighbourhood graph = Neighbourhood::faces6);
+  explicit ShellWalk(const VoxelGrid& grid);
   void start(const VoxelCoord& voxel);  // the start voxel must be inside
-  // Advances to the next shell and returns it; empty once no voxel is farther away.
-  const std::vector<std::size_t>& next_shell();
+  // Advances to the next shell and returns its size: 0 once no voxel is farther away.
+  std::size_t next_shell();
   int distance() const { return distance_; }
-  // Connected components of the current shell under `linking` neighbours, largest first.
-  std::vector<VoxelComponent> shell_components(Neighbourhood linking);
+  // Connected components of the current shell, largest first. The 6-graph is bipartite (x+y+z changes
+  // parity at every step), so voxels of one shell touch only across edges: 12-neighbour linking
+  // gives the same components as 26-neighbour linking, at half the cost.
+  const std::vector<VoxelComponent>& shell_components();
+  // How many further graph steps the inside voxels reach beyond component `index` of the last
+  // shell_components() call, away from the start, counted up to `limit`: a branch of the shape goes
+  // on, a patch cut off by a convex corner ends at once.
+  int reach_beyond(std::size_t index, int limit);
 
  private:
-  const VoxelGrid& grid_;
-  std::span<const VoxelCoord> graph_;
-  std::vector<std::uint32_t> visit_stamp_;  // == walk_ when visited in the current walk
-  std::vector<std::uint32_t> label_stamp_;  // == label_ when labelled in the current component pass
+  VoxelCoord padded_;
+  std::vector<std::uint8_t> inside_;        // padded grid: 1 inside
+  std::vector<std::uint32_t> visit_stamp_;  // == walk_ when reached by the current walk
+  std::vector<std::uint32_t> label_stamp_;  // per component pass and branch probe
   std::uint32_t walk_ = 0;
   std::uint32_t label_ = 0;
   int distance_ = 0;
+  std::array<std::ptrdiff_t, 6> steps_{};
+  std::array<std::ptrdiff_t, 12> links_{};
   std::vector<std::size_t> shell_;
   std::vector<std::size_t> next_;
   std::vector<std::size_t> queue_;
+  std::vector<VoxelComponent> components_;                   // in labelling order
+  std::vector<std::vector<std::size_t>> component_voxels_;  // parallel to components_
+  std::vector<std::size_t> order_;                          // sorted position -> labelling order
+  std::vector<VoxelComponent> sorted_;
+  VoxelCoord unpad(std::size_t padded_index) const;
 };
 
 }  // namespace splitprint::core::partition
