@@ -2,9 +2,23 @@
 
 #include <splitprint/core/errors.hpp>
 
+#include <charconv>
+#include <cmath>
 #include <iostream>
 
 namespace splitprint::cli {
+
+namespace {
+// CLI11's PositiveNumber prints the whole double range in its message; this says what is wrong.
+const CLI::Validator positive_number(
+    [](std::string& text) -> std::string {
+      double value = 0.0;
+      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+      if (ec == std::errc() && end == text.data() + text.size() && value > 0.0 && std::isfinite(value)) return {};
+      return "must be a positive number, not '" + text + "'";
+    },
+    "POSITIVE");
+}  // namespace
 
 void ModelOptions::add_to(CLI::App& command) {
   command.add_option("MODEL", model, "Mesh file: STL, OBJ, OFF or PLY")->required();
@@ -13,10 +27,10 @@ void ModelOptions::add_to(CLI::App& command) {
                    "consistently outward (never closes holes)");
   auto* scale_option = command.add_option("--scale", scale, "Multiply coordinates by S (about the origin)")
                            ->type_name("S")
-                           ->check(CLI::PositiveNumber);
+                           ->check(positive_number);
   auto* size_option = command.add_option("--size", size_mm, "Scale so the longest side is MM millimetres")
                           ->type_name("MM")
-                          ->check(CLI::PositiveNumber);
+                          ->check(positive_number);
   scale_option->excludes(size_option);
   size_option->excludes(scale_option);
 }

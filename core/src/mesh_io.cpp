@@ -116,8 +116,10 @@ void put_f64(std::string& out, double value) {
 }  // namespace
 
 TriangleSoup read_soup(const std::filesystem::path& path) {
-  const std::string bytes = read_whole_file(path);
-  if (bytes.empty()) detail::read_failure(path, "the file is empty");
+  const std::string file = read_whole_file(path);
+  if (file.empty()) detail::read_failure(path, "the file is empty");
+  std::string_view bytes = file;
+  if (bytes.starts_with("\xEF\xBB\xBF")) bytes.remove_prefix(3);  // a UTF-8 mark some text exporters write
   TriangleSoup soup = read_by_format(path, bytes);
   check_indices(path, soup);
   if (soup.triangles.empty()) detail::read_failure(path, "the file contains no triangles");

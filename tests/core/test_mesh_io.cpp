@@ -220,6 +220,14 @@ TEST(MeshIo, ObjPolygonsRelativeIndicesAndSlashForms) {
   EXPECT_EQ(soup.triangles[3], (std::array<int, 3>{4, 3, 0}));
 }
 
+TEST(MeshIo, ObjWithByteOrderMarkAndCrLf) {
+  test::TempDir dir;
+  write_file(dir.path() / "bom.obj", "\xEF\xBB\xBFv 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n");
+  const auto soup = core::read_soup(dir.path() / "bom.obj");
+  EXPECT_EQ(soup.vertices.size(), 3u);
+  EXPECT_EQ(soup.triangles.size(), 1u);
+}
+
 TEST(MeshIo, ObjRoundTripThroughText) {
   test::TempDir dir;
   std::ostringstream text;

@@ -47,6 +47,9 @@ RepairLog repair(TriangleSoup& soup);
 
 // Reads, validates (optionally repairs), and builds the mesh; throws InvalidMesh naming the file
 // and every problem when the result is not a closed, oriented, manifold, positive-volume mesh.
+// Vertices at exactly the same position are merged first, whatever the file's indexing: they are
+// one point of the solid (two cubes indexed apart but sharing an edge are non-manifold there).
+// Vertices no triangle uses are left out of the mesh.
 struct LoadOptions {
   bool repair = false;
 };
