@@ -1,5 +1,5 @@
 # splitprint::printer: printer profile, G-code link and transports, simulated printer, slicer adapter.
-set(PRINTER_LINK_SOURCES src/errors.cpp src/gcode_line.cpp)
+set(PRINTER_LINK_SOURCES src/errors.cpp src/gcode_line.cpp src/response.cpp src/transport.cpp src/link.cpp src/job.cpp)
 set(PRINTER_SIM_SOURCES src/sim_printer.cpp src/sim_faults.cpp src/sim_heater.cpp src/sim_pty.cpp)
 set(PRINTER_PREPARE_SOURCES)
 

@@ -31,10 +31,12 @@ enum class Errc {
 const std::error_category& printer_category() noexcept;
 std::error_code make_error_code(Errc e) noexcept;
 
-// An error code with a message fit to show to a user as it is.
+// An error code with a message fit to show to a user as it is. Like std::error_code, it converts
+// to true when it holds an error.
 struct Error {
   std::error_code code;
   std::string message;
+  explicit operator bool() const { return static_cast<bool>(code); }
 };
 
 Error make_error(Errc e, std::string message);
