@@ -27,6 +27,10 @@ struct CellHash {
 // tolerance-sized cells, so only the 27 cells around a point are searched).
 std::size_t weld_within(TriangleSoup& soup, double tolerance) {
   if (!(tolerance > 0.0)) return 0;
+  // Cells are counted from the box corner so their indices stay near diagonal / tolerance.
+  Vec3 corner = Vec3::Constant(INFINITY);
+  for (const Vec3& p : soup.vertices)
+    if (p.allFinite()) corner = corner.cwiseMin(p);
   std::unordered_map<std::array<std::int64_t, 3>, std::vector<int>, CellHash> grid;
   std::vector<int> map(soup.vertices.size());
   std::size_t welded = 0;
@@ -35,7 +39,7 @@ std::size_t weld_within(TriangleSoup& soup, double tolerance) {
     const Vec3& p = soup.vertices[v];
     if (!p.allFinite()) continue;
     std::array<std::int64_t, 3> cell{};
-    for (int i = 0; i < 3; ++i) cell[i] = static_cast<std::int64_t>(std::floor(p[i] / tolerance));
+    for (int i = 0; i < 3; ++i) cell[i] = static_cast<std::int64_t>(std::floor((p[i] - corner[i]) / tolerance));
     int found = -1;
     for (int dx = -1; dx <= 1 && found < 0; ++dx)
       for (int dy = -1; dy <= 1 && found < 0; ++dy)
