@@ -3,68 +3,81 @@
 #include <splitprint/core/errors.hpp>
 
 #include <numeric>
-#include <string>
 
 namespace splitprint::core::detail {
 
 namespace {
 
+using Triangles = std::vector<std::array<int, 3>>;
+
 // Halfedge h = 3*t + k runs from corner k to corner k+1 of triangle t.
-int from_vertex(const std::vector<std::array<int, 3>>& tris, int h) { return tris[h / 3][h % 3]; }
-int to_vertex(const std::vector<std::array<int, 3>>& tris, int h) { return tris[h / 3][(h % 3 + 1) % 3]; }
+int from_vertex(const Triangles& tris, int h) { return tris[h / 3][h % 3]; }
 int prev_halfedge(int h) { return h - h % 3 + (h % 3 + 2) % 3; }
 int next_halfedge(int h) { return h - h % 3 + (h % 3 + 1) % 3; }
 
-// opposite[h] for every halfedge, found through a per-vertex list of outgoing halfedges.
-std::vector<int> pair_halfedges(std::size_t n_points, const std::vector<std::array<int, 3>>& tris) {
-  const int n_half = static_cast<int>(tris.size() * 3);
-  std::vector<int> first_out(n_points + 1, 0);
-  for (int h = 0; h < n_half; ++h) ++first_out[from_vertex(tris, h) + 1];
+// scratch.opposite[h] for every halfedge, found through a per-vertex list of outgoing halfedges.
+void pair_halfedges(std::size_t n_points, const Triangles& tris, ComponentScratch& scratch) {
+  const int n_tris = static_cast<int>(tris.size());
+  auto& first_out = scratch.first_out;
+  first_out.assign(n_points + 1, 0);
+  for (const auto& t : tris) {
+    ++first_out[t[0] + 1];
+    ++first_out[t[1] + 1];
+    ++first_out[t[2] + 1];
+  }
   std::partial_sum(first_out.begin(), first_out.end(), first_out.begin());
-  std::vector<int> outgoing(n_half);
-  {
-    std::vector<int> fill(first_out.begin(), first_out.end() - 1);
-    for (int h = 0; h < n_half; ++h) outgoing[fill[from_vertex(tris, h)]++] = h;
+  auto& outgoing = scratch.outgoing;
+  outgoing.resize(tris.size() * 3);
+  for (int t = 0; t < n_tris; ++t) {
+    // first_out[v] serves as v's fill cursor and ends up at v's end...
+    for (int k = 0; k < 3; ++k) outgoing[first_out[tris[t][k]]++] = {tris[t][(k + 1) % 3], 3 * t + k};
   }
-  std::vector<int> opposite(n_half, -1);
-  for (int h = 0; h < n_half; ++h) {
-    if (opposite[h] >= 0) continue;
-    const int a = from_vertex(tris, h);
-    const int b = to_vertex(tris, h);
-    int found = -1;
-    for (int i = first_out[b]; i < first_out[b + 1]; ++i) {
-      const int g = outgoing[i];
-      if (to_vertex(tris, g) != a) continue;
-      if (found >= 0 || opposite[g] >= 0) {
-        throw InvalidMesh("the cut produced an edge shared by more than two faces or traversed twice "
-                          "the same way: the input mesh is not an oriented 2-manifold");
+  // ...so shifting it back one vertex restores the starts.
+  for (std::size_t v = n_points; v > 0; --v) first_out[v] = first_out[v - 1];
+  first_out[0] = 0;
+
+  auto& opposite = scratch.opposite;
+  opposite.assign(tris.size() * 3, -1);
+  for (int t = 0; t < n_tris; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const int h = 3 * t + k;
+      if (opposite[h] >= 0) continue;
+      const int a = tris[t][k];
+      const int b = tris[t][(k + 1) % 3];
+      int found = -1;
+      for (int i = first_out[b]; i < first_out[b + 1]; ++i) {
+        if (outgoing[i].to != a) continue;
+        if (found >= 0 || opposite[outgoing[i].halfedge] >= 0) {
+          throw InvalidMesh("the cut produced an edge shared by more than two faces or traversed twice "
+                            "the same way: the input mesh is not an oriented 2-manifold");
+        }
+        found = outgoing[i].halfedge;
       }
-      found = g;
+      if (found < 0) {
+        throw InvalidMesh("the cut produced an open edge: the input mesh is not closed and "
+                          "consistently oriented");
+      }
+      opposite[h] = found;
+      opposite[found] = h;
     }
-    if (found < 0) {
-      throw InvalidMesh("the cut produced an open edge: the input mesh is not closed and "
-                        "consistently oriented");
-    }
-    opposite[h] = found;
-    opposite[found] = h;
   }
-  return opposite;
 }
 
-// Component index per triangle (flood fill across paired edges); returns the component count.
-int label_components(const std::vector<int>& opposite, std::vector<int>& component) {
-  const int n_tris = static_cast<int>(component.size());
+// scratch.component per triangle (flood fill across paired edges); returns the component count.
+int label_components(std::size_t n_tris, ComponentScratch& scratch) {
+  auto& component = scratch.component;
+  auto& stack = scratch.stack;
+  component.assign(n_tris, -1);
   int count = 0;
-  std::vector<int> stack;
-  for (int seed = 0; seed < n_tris; ++seed) {
+  for (std::size_t seed = 0; seed < n_tris; ++seed) {
     if (component[seed] >= 0) continue;
     component[seed] = count;
-    stack.push_back(seed);
+    stack.push_back(static_cast<int>(seed));
     while (!stack.empty()) {
       const int t = stack.back();
       stack.pop_back();
       for (int k = 0; k < 3; ++k) {
-        const int n = opposite[3 * t + k] / 3;
+        const int n = scratch.opposite[3 * t + k] / 3;
         if (component[n] < 0) {
           component[n] = count;
           stack.push_back(n);
@@ -76,81 +89,102 @@ int label_components(const std::vector<int>& opposite, std::vector<int>& compone
   return count;
 }
 
-}  // namespace
-
-std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
-                                    const std::vector<std::array<int, 3>>& triangles) {
-  std::vector<Mesh> parts;
-  if (triangles.empty()) return parts;
-  const std::vector<int> opposite = pair_halfedges(points.size(), triangles);
-  std::vector<int> component(triangles.size(), -1);
-  const int n_components = label_components(opposite, component);
-
-  // Triangles grouped by component, in input order within each.
-  std::vector<int> first_tri(n_components + 1, 0);
-  for (int c : component) ++first_tri[c + 1];
-  std::partial_sum(first_tri.begin(), first_tri.end(), first_tri.begin());
-  std::vector<int> by_component(triangles.size());
-  {
-    std::vector<int> fill(first_tri.begin(), first_tri.end() - 1);
-    for (std::size_t t = 0; t < triangles.size(); ++t) by_component[fill[component[t]]++] = static_cast<int>(t);
+// The mesh of component triangles by_component[t_begin, t_end).
+Mesh build_component(const std::vector<Vec3>& points, const Triangles& triangles, int t_begin, int t_end,
+                     ComponentScratch& scratch) {
+  const auto& opposite = scratch.opposite;
+  const auto& by_component = scratch.by_component;
+  auto& local_vertex = scratch.local_vertex;
+  auto& om_halfedge = scratch.om_halfedge;
+  auto& source_point = scratch.source_point;
+  auto& fan_start = scratch.fan_start;
+  // One output vertex per fan of triangles around a point.
+  source_point.clear();
+  fan_start.clear();
+  for (int i = t_begin; i < t_end; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const int h = 3 * by_component[i] + k;
+      if (local_vertex[h] >= 0) continue;
+      const int id = static_cast<int>(source_point.size());
+      source_point.push_back(from_vertex(triangles, h));
+      fan_start.push_back(h);
+      int g = h;
+      do {
+        local_vertex[g] = id;
+        g = opposite[prev_halfedge(g)];
+      } while (g != h);
+    }
   }
 
-  const int n_half = static_cast<int>(triangles.size() * 3);
-  std::vector<int> local_vertex(n_half, -1);   // the output vertex each halfedge starts from
-  std::vector<int> om_halfedge(n_half, -1);    // the output halfedge index of each halfedge
-  std::vector<int> source_point;               // per output vertex of the current component
+  // Closed: every edge has two halfedges, so a component of n triangles has 3n/2 edges. Sizing the
+  // arrays once and filling the connectivity in place avoids add_face's fan searches.
+  Mesh mesh;
+  const int n_tris = t_end - t_begin;
+  mesh.resize(source_point.size(), static_cast<std::size_t>(n_tris) * 3 / 2, n_tris);
+  for (std::size_t v = 0; v < source_point.size(); ++v) {
+    mesh.set_point(Mesh::VertexHandle(static_cast<int>(v)), points[source_point[v]]);
+  }
+  int n_edges = 0;
+  for (int i = t_begin; i < t_end; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const int h = 3 * by_component[i] + k;
+      const int o = opposite[h];
+      if (h > o) continue;
+      const int e = n_edges++;
+      om_halfedge[h] = 2 * e;
+      om_halfedge[o] = 2 * e + 1;
+      mesh.set_vertex_handle(Mesh::HalfedgeHandle(2 * e), Mesh::VertexHandle(local_vertex[o]));
+      mesh.set_vertex_handle(Mesh::HalfedgeHandle(2 * e + 1), Mesh::VertexHandle(local_vertex[h]));
+    }
+  }
+  for (int i = t_begin; i < t_end; ++i) {
+    const int t = by_component[i];
+    const Mesh::FaceHandle fh(i - t_begin);
+    mesh.set_halfedge_handle(fh, Mesh::HalfedgeHandle(om_halfedge[3 * t]));
+    for (int k = 0; k < 3; ++k) {
+      const Mesh::HalfedgeHandle heh(om_halfedge[3 * t + k]);
+      mesh.set_face_handle(heh, fh);
+      mesh.set_next_halfedge_handle(heh, Mesh::HalfedgeHandle(om_halfedge[next_halfedge(3 * t + k)]));
+    }
+    const auto& tri = triangles[t];
+    const Vec3 n = (points[tri[1]] - points[tri[0]]).cross(points[tri[2]] - points[tri[0]]);
+    const double length = n.norm();
+    mesh.set_normal(fh, length > 0.0 ? Vec3(n / length) : Vec3::Zero());
+  }
+  for (std::size_t v = 0; v < fan_start.size(); ++v) {
+    mesh.set_halfedge_handle(Mesh::VertexHandle(static_cast<int>(v)),
+                             Mesh::HalfedgeHandle(om_halfedge[fan_start[v]]));
+  }
+  return mesh;
+}
+
+}  // namespace
+
+std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Triangles& triangles,
+                                    ComponentScratch& scratch) {
+  std::vector<Mesh> parts;
+  if (triangles.empty()) return parts;
+  pair_halfedges(points.size(), triangles, scratch);
+  const int n_components = label_components(triangles.size(), scratch);
+
+  // Triangles grouped by component, in input order within each.
+  auto& first_tri = scratch.first_tri;
+  first_tri.assign(n_components + 1, 0);
+  for (int c : scratch.component) ++first_tri[c + 1];
+  std::partial_sum(first_tri.begin(), first_tri.end(), first_tri.begin());
+  auto& by_component = scratch.by_component;
+  by_component.resize(triangles.size());
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    by_component[first_tri[scratch.component[t]]++] = static_cast<int>(t);
+  }
+  for (int c = n_components; c > 0; --c) first_tri[c] = first_tri[c - 1];
+  first_tri[0] = 0;
+
+  scratch.local_vertex.assign(triangles.size() * 3, -1);
+  scratch.om_halfedge.resize(triangles.size() * 3);
   parts.reserve(n_components);
   for (int c = 0; c < n_components; ++c) {
-    const int t_begin = first_tri[c];
-    const int t_end = first_tri[c + 1];
-    // One output vertex per fan of triangles around a point.
-    source_point.clear();
-    std::vector<int> fan_start;
-    for (int i = t_begin; i < t_end; ++i) {
-      for (int k = 0; k < 3; ++k) {
-        const int h = 3 * by_component[i] + k;
-        if (local_vertex[h] >= 0) continue;
-        const int id = static_cast<int>(source_point.size());
-        source_point.push_back(from_vertex(triangles, h));
-        fan_start.push_back(h);
-        int g = h;
-        do {
-          local_vertex[g] = id;
-          g = opposite[prev_halfedge(g)];
-        } while (g != h);
-      }
-    }
-
-    Mesh& mesh = parts.emplace_back();
-    const int n_tris = t_end - t_begin;
-    mesh.reserve(source_point.size(), static_cast<std::size_t>(n_tris) * 3 / 2, n_tris);
-    for (int p : source_point) mesh.add_vertex(points[p]);
-    for (int i = t_begin; i < t_end; ++i) {
-      for (int k = 0; k < 3; ++k) {
-        const int h = 3 * by_component[i] + k;
-        const int o = opposite[h];
-        if (h > o) continue;
-        const auto heh = mesh.new_edge(Mesh::VertexHandle(local_vertex[h]), Mesh::VertexHandle(local_vertex[o]));
-        om_halfedge[h] = heh.idx();
-        om_halfedge[o] = heh.idx() ^ 1;
-      }
-    }
-    for (int i = t_begin; i < t_end; ++i) {
-      const int t = by_component[i];
-      const auto fh = mesh.new_face();
-      mesh.set_halfedge_handle(fh, Mesh::HalfedgeHandle(om_halfedge[3 * t]));
-      for (int k = 0; k < 3; ++k) {
-        const Mesh::HalfedgeHandle heh(om_halfedge[3 * t + k]);
-        mesh.set_face_handle(heh, fh);
-        mesh.set_next_halfedge_handle(heh, Mesh::HalfedgeHandle(om_halfedge[next_halfedge(3 * t + k)]));
-      }
-    }
-    for (std::size_t v = 0; v < fan_start.size(); ++v) {
-      mesh.set_halfedge_handle(Mesh::VertexHandle(static_cast<int>(v)),
-                               Mesh::HalfedgeHandle(om_halfedge[fan_start[v]]));
-    }
-    mesh.update_face_normals();
+    parts.push_back(build_component(points, triangles, first_tri[c], first_tri[c + 1], scratch));
   }
   return parts;
 }

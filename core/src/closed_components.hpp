@@ -10,11 +10,32 @@
 
 namespace splitprint::core::detail {
 
+// Working arrays, kept between calls so repeated cuts reuse their memory instead of faulting in
+// fresh pages every time (the cut is the partition search's inner loop).
+struct ComponentScratch {
+  struct Outgoing {
+    int to;
+    int halfedge;
+  };
+  std::vector<int> first_out;
+  std::vector<Outgoing> outgoing;
+  std::vector<int> opposite;
+  std::vector<int> component;
+  std::vector<int> first_tri;
+  std::vector<int> by_component;
+  std::vector<int> local_vertex;
+  std::vector<int> om_halfedge;
+  std::vector<int> source_point;
+  std::vector<int> fan_start;
+  std::vector<int> stack;
+};
+
 // `triangles` index into `points`; unused points are dropped. A vertex where one component's faces
 // form several separate fans (two caps touching at a point) is given one copy per fan, so every
 // result is a 2-manifold. Throws InvalidMesh when an edge is not shared by exactly two triangles
 // traversing it in opposite directions (the soup is open, non-manifold or inconsistently oriented).
 std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
-                                    const std::vector<std::array<int, 3>>& triangles);
+                                    const std::vector<std::array<int, 3>>& triangles,
+                                    ComponentScratch& scratch);
 
 }  // namespace splitprint::core::detail

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <vector>
 
 namespace splitprint::core {
@@ -18,8 +19,8 @@ using Segment = std::array<int, 2>;
 // Vertices closer to the plane than this fraction of the bounding-box diagonal count as lying in
 // it: they are shared by both sides instead of spawning sliver triangles next to a crossing point.
 // Crossing points then lie at least this far from every vertex (|d| <= edge length), which keeps
-// the pieces next to them well clear of degenerate.
-constexpr double kOnPlaneTolerance = 1e-6;
+// the pieces and cap triangles next to them well clear of degenerate (area ~ tolerance²).
+constexpr double kOnPlaneTolerance = 1e-5;
 
 // The input surface split along the plane. Point ids below the mesh's vertex count are its
 // vertices; the rest are edge crossings. Every input face goes whole to one side or is split
@@ -32,15 +33,34 @@ struct SplitSurface {
   // The border of the part above, as directed edges: counter-clockwise around the material seen
   // from the normal's side. The part below has the same border reversed.
   std::vector<Segment> section;
+  // Working arrays: signed distance and side (-1, 0, +1) per vertex, crossing point id per edge.
+  std::vector<double> distance;
+  std::vector<signed char> side;
+  std::vector<int> crossing_of_edge;
 };
 
-SplitSurface split_surface(const Mesh& mesh, const Plane& plane, bool keep_pieces) {
-  SplitSurface out;
+// Everything a cut allocates besides its result, kept per thread between calls: repeated cuts then
+// reuse warm memory instead of faulting in megabytes of fresh pages each time.
+struct CutWorkspace {
+  SplitSurface split;
+  detail::ComponentScratch components;
+};
+
+CutWorkspace& workspace() {
+  thread_local CutWorkspace w;
+  return w;
+}
+
+void split_surface(const Mesh& mesh, const Plane& plane, bool keep_pieces, SplitSurface& out) {
   const std::size_t n_vertices = mesh.n_vertices();
   out.points.assign(mesh.points(), mesh.points() + n_vertices);
-  if (n_vertices == 0) return out;
+  out.above.clear();
+  out.below.clear();
+  out.section.clear();
+  if (n_vertices == 0) return;
 
-  std::vector<double> distance(n_vertices);
+  auto& distance = out.distance;
+  distance.resize(n_vertices);
   Vec3 lo = out.points[0];
   Vec3 hi = out.points[0];
   for (std::size_t v = 0; v < n_vertices; ++v) {
@@ -50,12 +70,14 @@ SplitSurface split_surface(const Mesh& mesh, const Plane& plane, bool keep_piece
     hi = hi.cwiseMax(p);
   }
   const double tolerance = kOnPlaneTolerance * (hi - lo).norm();
-  std::vector<signed char> side(n_vertices);
+  auto& side = out.side;
+  side.resize(n_vertices);
   for (std::size_t v = 0; v < n_vertices; ++v) {
     side[v] = distance[v] > tolerance ? 1 : distance[v] < -tolerance ? -1 : 0;
   }
 
-  std::vector<int> crossing_of_edge(mesh.n_edges(), -1);
+  auto& crossing_of_edge = out.crossing_of_edge;
+  crossing_of_edge.assign(mesh.n_edges(), -1);
   // The point where the halfedge's edge crosses the plane; its endpoints lie on opposite sides.
   // Computed once per edge, from its upper end, so both faces of the edge share it exactly.
   auto crossing = [&](Mesh::HalfedgeHandle h) {
@@ -91,10 +113,6 @@ SplitSurface split_surface(const Mesh& mesh, const Plane& plane, bool keep_piece
   auto emit = [&](int to_side, const Triangle& t) {
     if (keep_pieces) (to_side > 0 ? out.above : out.below).push_back(t);
   };
-  if (keep_pieces) {
-    out.above.reserve(mesh.n_faces() + 64);
-    out.below.reserve(mesh.n_faces() + 64);
-  }
 
   for (auto f : mesh.faces()) {
     const auto h0 = mesh.halfedge_handle(f);
@@ -154,13 +172,13 @@ SplitSurface split_surface(const Mesh& mesh, const Plane& plane, bool keep_piece
     }
     out.section.push_back(a_side > 0 ? Segment{p, q} : Segment{q, p});
   }
-  return out;
 }
 
-double triangles_area(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles) {
+// Area of the triangles projected onto the plane.
+double area_in_plane(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles, const Plane& plane) {
   double area = 0.0;
   for (const auto& t : triangles) {
-    area += 0.5 * (points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]).norm();
+    area += 0.5 * std::abs((points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]).dot(plane.normal));
   }
   return area;
 }
@@ -168,7 +186,9 @@ double triangles_area(const std::vector<Vec3>& points, const std::vector<Triangl
 }  // namespace
 
 CutResult plane_cut(const Mesh& mesh, const Plane& plane) {
-  SplitSurface split = split_surface(mesh, plane, /*keep_pieces=*/true);
+  CutWorkspace& work = workspace();
+  SplitSurface& split = work.split;
+  split_surface(mesh, plane, /*keep_pieces=*/true, split);
   const std::vector<Triangle> cap =
       detail::triangulate_section(split.points, detail::chain_loops(split.section), plane);
   // The cap faces down (outward) for the part above, up for the part below.
@@ -177,14 +197,15 @@ CutResult plane_cut(const Mesh& mesh, const Plane& plane) {
     split.below.push_back(t);
   }
   CutResult result;
-  result.cap_area = triangles_area(split.points, cap);
-  result.above = detail::closed_components(split.points, split.above);
-  result.below = detail::closed_components(split.points, split.below);
+  result.cap_area = area_in_plane(split.points, cap, plane);
+  result.above = detail::closed_components(split.points, split.above, work.components);
+  result.below = detail::closed_components(split.points, split.below, work.components);
   return result;
 }
 
 std::vector<std::vector<Vec3>> section_loops(const Mesh& mesh, const Plane& plane) {
-  const SplitSurface split = split_surface(mesh, plane, /*keep_pieces=*/false);
+  SplitSurface& split = workspace().split;
+  split_surface(mesh, plane, /*keep_pieces=*/false, split);
   std::vector<std::vector<Vec3>> loops;
   for (const auto& ids : detail::chain_loops(split.section)) {
     auto& loop = loops.emplace_back();

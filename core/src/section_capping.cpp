@@ -8,6 +8,7 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 namespace splitprint::core::detail {
@@ -47,6 +48,53 @@ void mark_nesting(Cdt& cdt) {
       }
     }
     std::swap(current, deeper);
+  }
+}
+
+double twice_area(const Kernel::Point_2& a, const Kernel::Point_2& b, const Kernel::Point_2& c) {
+  return std::abs((b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x()));
+}
+
+// A constrained Delaunay triangle may be a sliver between three nearly collinear loop points when
+// the constraints hide every other point from it. Where its free (longest) edge borders another
+// cap triangle across a convex quad, flipping that edge gives two triangles of larger area.
+void flip_slivers(Cdt& cdt) {
+  constexpr double kSliver = 1e-3;  // height over longest edge below which a triangle is a sliver
+  for (int pass = 0; pass < 4; ++pass) {
+    bool flipped = false;
+    for (Cdt::Face_handle f : cdt.finite_face_handles()) {
+      if (f->info().depth % 2 == 0) continue;
+      const Kernel::Point_2* p[3] = {&f->vertex(0)->point(), &f->vertex(1)->point(), &f->vertex(2)->point()};
+      int longest = 0;
+      double longest_sq = 0.0;
+      for (int i = 0; i < 3; ++i) {
+        const double sq = CGAL::squared_distance(*p[(i + 1) % 3], *p[(i + 2) % 3]);
+        if (sq > longest_sq) {
+          longest_sq = sq;
+          longest = i;
+        }
+      }
+      const double area2 = twice_area(*p[0], *p[1], *p[2]);
+      if (area2 >= kSliver * longest_sq || cdt.is_constrained(Cdt::Edge(f, longest))) continue;
+      const Cdt::Face_handle n = f->neighbor(longest);
+      if (cdt.is_infinite(n)) continue;
+      const Kernel::Point_2& apex = *p[longest];
+      const Kernel::Point_2& a = *p[(longest + 1) % 3];
+      const Kernel::Point_2& b = *p[(longest + 2) % 3];
+      const Kernel::Point_2& q = n->vertex(n->index(f))->point();
+      // The quad apex-a-q-b is convex when apex and q lie strictly on opposite sides of a-b and a
+      // and b strictly on opposite sides of apex-q.
+      if (CGAL::orientation(a, b, apex) == CGAL::orientation(a, b, q) || CGAL::collinear(a, b, q) ||
+          CGAL::orientation(apex, q, a) == CGAL::orientation(apex, q, b) || CGAL::collinear(apex, q, a) ||
+          CGAL::collinear(apex, q, b)) {
+        continue;
+      }
+      if (std::min(twice_area(apex, a, q), twice_area(apex, q, b)) <= area2) continue;
+      Cdt::Face_handle flip_face = f;
+      cdt.flip(flip_face, longest);
+      flipped = true;
+    }
+    if (!flipped) return;
   }
 }
 
@@ -123,6 +171,7 @@ std::vector<std::array<int, 3>> triangulate_section(const std::vector<Vec3>& poi
                       "in the cutting plane");
   }
   mark_nesting(cdt);
+  flip_slivers(cdt);
   for (auto f : cdt.finite_face_handles()) {
     if (f->info().depth % 2 == 0) continue;
     triangles.push_back({f->vertex(0)->info().id, f->vertex(1)->info().id, f->vertex(2)->info().id});

@@ -3,15 +3,15 @@
 // missing) that a cut must survive.
 
 #include "shapes.hpp"
+#include "test_plane_cut_checks.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/plane_cut.hpp>
-#include <splitprint/core/validate.hpp>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
-#include <numeric>
 
 namespace splitprint {
 namespace {
@@ -20,67 +20,10 @@ using core::CutResult;
 using core::Mesh;
 using core::Plane;
 using core::Vec3;
+using test::checked_cut;
 
 Plane plane(double nx, double ny, double nz, double d) {
   return Plane::from_normal_offset(Vec3(nx, ny, nz), d);
-}
-
-double total_volume(const std::vector<Mesh>& parts) {
-  return std::accumulate(parts.begin(), parts.end(), 0.0,
-                         [](double sum, const Mesh& m) { return sum + core::signed_volume(m); });
-}
-
-// Halfedge structure of a closed 2-manifold: no boundary, triangles, opposite halfedges running
-// the other way, and every vertex's faces one fan. Then the independent soup validator agrees
-// (no degenerate, duplicate, open, non-manifold or inconsistent triangles, positive volume).
-void expect_closed_part(const Mesh& part) {
-  ASSERT_GT(part.n_faces(), 0u);
-  for (auto h : part.halfedges()) {
-    ASSERT_FALSE(part.is_boundary(h));
-    ASSERT_EQ(part.next_halfedge_handle(part.next_halfedge_handle(part.next_halfedge_handle(h))), h);
-    ASSERT_EQ(part.to_vertex_handle(h), part.from_vertex_handle(part.next_halfedge_handle(h)));
-    ASSERT_EQ(part.from_vertex_handle(part.opposite_halfedge_handle(h)), part.to_vertex_handle(h));
-    ASSERT_EQ(part.prev_halfedge_handle(part.next_halfedge_handle(h)), h);
-  }
-  std::vector<int> outgoing(part.n_vertices(), 0);
-  for (auto h : part.halfedges()) ++outgoing[part.from_vertex_handle(h).idx()];
-  for (auto v : part.vertices()) {
-    int fan = 0;
-    for (auto h : part.voh_range(v)) {
-      (void)h;
-      ++fan;
-    }
-    ASSERT_EQ(fan, outgoing[v.idx()]) << "vertex " << v.idx() << " has several fans";
-  }
-  const core::ValidationReport report = core::validate(core::soup_from_mesh(part));
-  EXPECT_TRUE(report.ok()) << ::testing::PrintToString(report.problems());
-  EXPECT_EQ(report.components, 1u);
-}
-
-void expect_closed_parts(const CutResult& cut) {
-  for (const Mesh& m : cut.above) expect_closed_part(m);
-  for (const Mesh& m : cut.below) expect_closed_part(m);
-}
-
-// Signed area of the section polylines (holes count negative), measured in the plane.
-double section_area(const Mesh& mesh, const Plane& p) {
-  double area = 0.0;
-  for (const auto& loop : core::section_loops(mesh, p)) {
-    Vec3 twice_area = Vec3::Zero();
-    for (std::size_t i = 0; i < loop.size(); ++i) twice_area += loop[i].cross(loop[(i + 1) % loop.size()]);
-    area += 0.5 * twice_area.dot(p.normal);
-  }
-  return area;
-}
-
-// The checks every cut must pass, returning the result for case-specific ones.
-CutResult checked_cut(const Mesh& mesh, const Plane& p) {
-  CutResult cut = core::plane_cut(mesh, p);
-  expect_closed_parts(cut);
-  const double volume = core::signed_volume(mesh);
-  EXPECT_NEAR(total_volume(cut.above) + total_volume(cut.below), volume, 1e-9 * volume);
-  EXPECT_NEAR(cut.cap_area, section_area(mesh, p), 1e-9 * (1.0 + cut.cap_area));
-  return cut;
 }
 
 TEST(PlaneCut, BoxAcrossTheMiddle) {
