@@ -249,7 +249,7 @@ TriangleSoup read_ply(const std::filesystem::path& file, std::string_view bytes)
           add_polygon(soup, polygon);
         }
       }
-    } else {
+    } else if (!element.properties.empty()) {  // an element without properties has nothing to skip
       for (std::uint64_t r = 0; r < element.count; ++r)
         for (const Property& property : element.properties) in.skip(property);
     }

@@ -305,6 +305,11 @@ TEST(MeshIo, ConstructedBadInputsGiveClearErrors) {
        "property float z\nelement face 4000000000\nproperty list uchar int vertex_indices\nend_header\n" +
            std::string(36, '\0'),
        "truncated PLY: element 'face' declares 4000000000 records"},
+      {"empty-element.ply",
+       "ply\nformat binary_little_endian 1.0\nelement nothing 9223372036854775807\nelement vertex 3\n"
+       "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+       "property list uchar int vertex_indices\nend_header\n" + std::string(36, '\0') + "\x03",
+       "face 0 is truncated"},  // and no endless loop over the empty element
       {"type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n", "unknown PLY property type"},
       {"ascii.ply",
        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
