@@ -168,7 +168,7 @@ ValidationReport validate(const TriangleSoup& soup) {
 
   UnionFind pieces(soup.vertices.size());
   std::vector<char> referenced(soup.vertices.size(), 0);
-  // Against the box centre, not the origin, so far-off models keep their volume's precision.
+  // Against the vertex centroid, not the origin, so far-off models keep their volume's precision.
   Vec3 centre = Vec3::Zero();
   std::size_t finite = 0;
   for (const Vec3& p : soup.vertices)
