@@ -126,7 +126,7 @@ TEST(TipExtraction, BiconeLowerHalfPrintsUpsideDown) {
     EXPECT_GT(proposal->plane.signed_distance(proposal->anchor), 0.0);
     ASSERT_TRUE(proposal->build_direction);
     EXPECT_GT(proposal->build_direction->dot(-Vec3::UnitZ()), 0.9999);
-    EXPECT_NEAR(proposal->extracted_volume, signed_volume(m) / 2, 1e-6 * signed_volume(m));
+    EXPECT_NEAR(proposal->extracted_volume, signed_volume(m) / 2, 0.05 * signed_volume(m) / 2);  // voxel count
 
     const CutResult cut = plane_cut(m, proposal->plane);
     ASSERT_EQ(cut.above.size(), 1u);
@@ -151,11 +151,12 @@ TEST(TipExtraction, TiltedBiconeFindsItsAxis) {
   const auto proposal = extract_tip(m, *tip, ctx, rng);
   ASSERT_TRUE(proposal && proposal->build_direction);
   EXPECT_GT(proposal->build_direction->dot(down_axis), std::cos(3.0 * std::numbers::pi / 180));
-  EXPECT_GT(proposal->extracted_volume, 0.9 * signed_volume(m) / 2);
-  EXPECT_LT(proposal->extracted_volume, 1.02 * signed_volume(m) / 2);
+  EXPECT_GT(proposal->extracted_volume, 0.85 * signed_volume(m) / 2);
+  EXPECT_LT(proposal->extracted_volume, 1.05 * signed_volume(m) / 2);
   const CutResult cut = plane_cut(m, proposal->plane);
   ASSERT_EQ(cut.above.size(), 1u);
   const Mesh& tip_part = cut.above.front();
+  EXPECT_GT(signed_volume(tip_part), 0.9 * signed_volume(m) / 2);
   EXPECT_TRUE(check_printable(tip_part, bed_plane(tip_part, *proposal->build_direction), 150).printable);
 }
 

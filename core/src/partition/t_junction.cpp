@@ -4,6 +4,7 @@
 #include "partition/procedures.hpp"
 #include "partition/voxel_grid.hpp"
 
+#include <splitprint/core/errors.hpp>
 #include <splitprint/core/plane_cut.hpp>
 
 #include <algorithm>
@@ -126,7 +127,12 @@ std::optional<CutProposal> split_t_junction(const Mesh& part, const TJunction& j
   if (!(offset.norm() > 0.0)) return std::nullopt;
   // The initial cut through the narrow centre, its normal pointing to the narrow side.
   const Plane initial = Plane::through_point(offset, junction.narrow_centre);
-  const CutResult cut = plane_cut(part, initial);
+  CutResult cut;
+  try {
+    cut = plane_cut(part, initial);
+  } catch (const InvalidMesh&) {
+    return std::nullopt;  // the section cannot be capped (the part touches itself there): no split
+  }
   const double tolerance = 1e-6 * std::max(bounding_box(part).diagonal(), ctx.model_size);
 
   // The wide side is the piece below the plane whose new cap face passes nearest the narrow centre.

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 namespace splitprint::core::partition {
 
@@ -208,6 +209,51 @@ Vec3 rotate_towards(const Vec3& v, const Vec3& towards, double angle_deg) {
 struct TipCandidate {
   Vec3 build_direction;
   Growth growth;
+  double volume = 0.0;  // of the extracted component, from the voxel grid
+};
+
+// Volume of the solid on the side {n·x > offset} of a plane, in the component holding a point:
+// counted on a coarse voxel grid (6-connected), as the growth's own estimate also counts faces it
+// reached across the plane in other components.
+class SideVolume {
+ public:
+  explicit SideVolume(const Mesh& part) : grid_(voxelise(part, kVolumeResolution)), stamp_(grid_.size(), 0) {}
+
+  double operator()(const Vec3& point, const Vec3& n, double offset) {
+    ++pass_;
+    auto keep = [&](const VoxelCoord& c) { return grid_.inside(c) && n.dot(grid_.centre(c)) > offset; };
+    // The point lies just inside the surface: start from the nearest kept voxel around it.
+    const VoxelCoord p = grid_.voxel_of(point);
+    std::optional<VoxelCoord> start;
+    if (keep(p)) start = p;
+    for (const VoxelCoord& d : neighbour_offsets26()) {
+      const VoxelCoord c{p[0] + d[0], p[1] + d[1], p[2] + d[2]};
+      if (!start && keep(c)) start = c;
+    }
+    if (!start) return 0.0;
+    queue_.assign(1, *start);
+    stamp_[grid_.index(*start)] = pass_;
+    for (std::size_t head = 0; head < queue_.size(); ++head) {
+      const VoxelCoord c = queue_[head];
+      for (int axis = 0; axis < 3; ++axis) {
+        for (int step : {-1, 1}) {
+          VoxelCoord nb = c;
+          nb[axis] += step;
+          if (!keep(nb) || stamp_[grid_.index(nb)] == pass_) continue;
+          stamp_[grid_.index(nb)] = pass_;
+          queue_.push_back(nb);
+        }
+      }
+    }
+    return static_cast<double>(queue_.size()) * grid_.voxel_volume();
+  }
+
+ private:
+  static constexpr int kVolumeResolution = 64;
+  VoxelGrid grid_;
+  std::vector<std::uint32_t> stamp_;
+  std::uint32_t pass_ = 0;
+  std::vector<VoxelCoord> queue_;
 };
 
 }  // namespace
@@ -223,14 +269,31 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
 
   // PRINTABLEPART: the tip prints at the top with build direction n; the sweep runs from it down
   // (along -n). The bed lies below the whole part, so no face counts as resting on it.
+  // The growth verified the component of the extracted side {n·x > -stop_height} that holds the
+  // seed face, so the anchor is a point just inside the seed face, next to its vertex farthest on
+  // that side (the tip position itself can fall in another component when the plane passes near it).
+  const Mesh::FaceHandle seed = seeds.front();
+  const Vec3 seed_normal = face_unit_normal(part, seed);
+  Vec3 seed_centroid = Vec3::Zero();
+  for (auto v : part.fv_range(seed)) seed_centroid += part.point(v) / 3.0;
+  const double inset = 1e-4 * reach;
+  auto anchor_of = [&](const Vec3& n) {
+    Vec3 top = seed_centroid;
+    for (auto v : part.fv_range(seed)) {
+      if (n.dot(part.point(v)) > n.dot(top)) top = part.point(v);
+    }
+    return Vec3(top + 0.1 * (seed_centroid - top) - inset * seed_normal);
+  };
+  SideVolume side_volume(part);
   auto printable_part = [&](const Vec3& n) {
     double lowest = std::numeric_limits<double>::infinity();
     for (auto v : part.vertices()) lowest = std::min(lowest, n.dot(part.point(v)));
-    return TipCandidate{n, grow_printable_region(part, seeds, n, lowest - reach, -n, ctx)};
+    TipCandidate c{n, grow_printable_region(part, seeds, n, lowest - reach, -n, ctx)};
+    c.volume = side_volume(anchor_of(n), n, -c.growth.stop_height);
+    return c;
   };
-  // The extracted side is {n·x > -stop_height}; it must hold the tip for the proposal to name it.
   auto usable = [&](const TipCandidate& c) {
-    return c.growth.volume > 0.0 && c.build_direction.dot(tip.position) > -c.growth.stop_height;
+    return c.volume > 0.0 && c.build_direction.dot(anchor_of(c.build_direction)) > -c.growth.stop_height;
   };
 
   const Vec3 axis = tip.direction.normalized();
@@ -250,13 +313,13 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
     sampled.push_back(printable_part(n.normalized()));
   }
   auto by_volume = [&](const TipCandidate& a, const TipCandidate& b) {
-    return usable(a) != usable(b) ? usable(a) : a.growth.volume > b.growth.volume;
+    return usable(a) != usable(b) ? usable(a) : a.volume > b.volume;
   };
   std::stable_sort(sampled.begin(), sampled.end(), by_volume);
 
   std::optional<TipCandidate> best;
   auto consider = [&](const TipCandidate& c) {
-    if (usable(c) && (!best || c.growth.volume > best->growth.volume)) best = c;
+    if (usable(c) && (!best || c.volume > best->volume)) best = c;
   };
   for (const TipCandidate& c : sampled) consider(c);
   for (int r = 0; r < std::min(kRefinedCandidates, kCapSamples); ++r) {
@@ -277,9 +340,9 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
   CutProposal proposal;
   proposal.plane = Plane::from_normal_offset(best->build_direction, -best->growth.stop_height);
   proposal.extracted_side = +1;
-  proposal.anchor = tip.position;
+  proposal.anchor = anchor_of(best->build_direction);
   proposal.build_direction = best->build_direction;
-  proposal.extracted_volume = best->growth.volume;
+  proposal.extracted_volume = best->volume;
   return proposal;
 }
 
