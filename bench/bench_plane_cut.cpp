@@ -4,6 +4,7 @@
 // Run: build-*/bench/bench_plane_cut [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
 
+#include <splitprint/core/errors.hpp>
 #include <splitprint/core/mesh.hpp>
 #include <splitprint/core/plane_cut.hpp>
 #include <splitprint/core/validate.hpp>
@@ -54,10 +55,15 @@ void BM_PlaneCut(benchmark::State& state, const std::string& relative) {
   std::size_t parts = 0;
   double cap_area = 0.0;
   for (auto _ : state) {
-    auto cut = splitprint::core::plane_cut(mesh, plane);
-    parts = cut.above.size() + cut.below.size();
-    cap_area = cut.cap_area;
-    benchmark::DoNotOptimize(cut);
+    try {
+      auto cut = splitprint::core::plane_cut(mesh, plane);
+      parts = cut.above.size() + cut.below.size();
+      cap_area = cut.cap_area;
+      benchmark::DoNotOptimize(cut);
+    } catch (const splitprint::core::InvalidMesh& e) {
+      state.SkipWithError(e.what());
+      return;
+    }
   }
   state.SetLabel(std::string(kPlaneNames[state.range(0)]) + ", " + std::to_string(mesh.n_faces()) +
                  " faces, " + std::to_string(parts) + " parts, cap " + std::to_string(static_cast<int>(cap_area)) +
@@ -71,7 +77,9 @@ void BM_SectionLoops(benchmark::State& state, const std::string& relative) {
   state.SetLabel(kPlaneNames[state.range(0)]);
 }
 
-const char* const kModels[] = {"train/blade.obj", "train/brain.obj", "train/bumpy_torus.obj",
+// The largest shared models (no shared model has 70-90k faces; blade's 58k is the largest). The
+// 34k-face bumpy_torus is left out: it intersects itself, so its centre cuts are refused.
+const char* const kModels[] = {"train/blade.obj", "train/brain.obj", "train/pegaso.obj",
                                "paper/fertility.obj", "paper/hands.obj", "paper/tree.obj"};
 
 const bool registered = [] {

@@ -20,7 +20,7 @@ using Segment = std::array<int, 2>;
 // it: they are shared by both sides instead of spawning sliver triangles next to a crossing point.
 // Crossing points then lie at least this far from every vertex (|d| <= edge length), which keeps
 // the pieces and cap triangles next to them well clear of degenerate (area ~ tolerance²).
-constexpr double kOnPlaneTolerance = 1e-5;
+constexpr double kOnPlaneTolerance = 1e-6;
 
 // The input surface split along the plane. Point ids below the mesh's vertex count are its
 // vertices; the rest are edge crossings. Every input face goes whole to one side or is split

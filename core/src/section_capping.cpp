@@ -59,7 +59,7 @@ double twice_area(const Kernel::Point_2& a, const Kernel::Point_2& b, const Kern
 // the constraints hide every other point from it. Where its free (longest) edge borders another
 // cap triangle across a convex quad, flipping that edge gives two triangles of larger area.
 void flip_slivers(Cdt& cdt) {
-  constexpr double kSliver = 1e-3;  // height over longest edge below which a triangle is a sliver
+  constexpr double kSliver = 0.1;  // height over longest edge below which a triangle is a sliver
   for (int pass = 0; pass < 4; ++pass) {
     bool flipped = false;
     for (Cdt::Face_handle f : cdt.finite_face_handles()) {

@@ -1,17 +1,19 @@
 // Property sweep (SLOW): random planes through every real mesh in ../shared/models/{paper,cad,
 // organic}. Every cut must give closed, oriented, non-degenerate parts of positive volume that add up
-// to the input's volume, with a cap as large as the section.
+// to the input's volume, with a cap as large as the section; a cut may be refused only where the
+// mesh intersects itself in the plane (some real meshes do).
 
 #include "paths.hpp"
 #include "test_plane_cut_checks.hpp"
 
+#include <splitprint/core/errors.hpp>
 #include <splitprint/core/plane_cut.hpp>
 #include <splitprint/core/validate.hpp>
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cctype>
-#include <exception>
 #include <functional>
 #include <random>
 #include <string>
@@ -32,6 +34,32 @@ std::vector<std::filesystem::path> sweep_models() {
   return all;
 }
 
+// Whether two segments of the section polylines properly cross, by brute force in the plane.
+bool section_crosses_itself(const core::Mesh& mesh, const Plane& plane) {
+  const Vec3 u = plane.normal.unitOrthogonal();
+  const Vec3 w = plane.normal.cross(u);
+  std::vector<std::array<Eigen::Vector2d, 2>> segments;
+  for (const auto& loop : core::section_loops(mesh, plane)) {
+    for (std::size_t i = 0; i < loop.size(); ++i) {
+      const Vec3& a = loop[i];
+      const Vec3& b = loop[(i + 1) % loop.size()];
+      segments.push_back({Eigen::Vector2d(a.dot(u), a.dot(w)), Eigen::Vector2d(b.dot(u), b.dot(w))});
+    }
+  }
+  auto side = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+    const double v = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+    return (v > 0) - (v < 0);
+  };
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    for (std::size_t j = i + 1; j < segments.size(); ++j) {
+      const auto& [a, b] = segments[i];
+      const auto& [c, d] = segments[j];
+      if (side(a, b, c) * side(a, b, d) < 0 && side(c, d, a) * side(c, d, b) < 0) return true;
+    }
+  }
+  return false;
+}
+
 class PlaneCutSweep : public ::testing::TestWithParam<std::filesystem::path> {};
 
 TEST_P(PlaneCutSweep, RandomPlanesGiveClosedPartsThatConserveVolume) {
@@ -42,6 +70,7 @@ TEST_P(PlaneCutSweep, RandomPlanesGiveClosedPartsThatConserveVolume) {
   std::mt19937_64 rng(std::hash<std::string>{}(GetParam().filename().string()));
   std::normal_distribution<double> gaussian;
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  int refused = 0;
   for (int i = 0; i < kPlanesPerModel; ++i) {
     const Vec3 normal = Vec3(gaussian(rng), gaussian(rng), gaussian(rng)).normalized();
     // A tenth of the planes pass exactly through a vertex, and a few through one aligned with the
@@ -65,11 +94,14 @@ TEST_P(PlaneCutSweep, RandomPlanesGiveClosedPartsThatConserveVolume) {
                                       << ", d = " << plane.offset);
     try {
       test::checked_cut(mesh, plane, 1e-6);
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << e.what();
+    } catch (const core::InvalidMesh& e) {
+      // Allowed only where the mesh really intersects itself: its section polylines cross.
+      EXPECT_TRUE(section_crosses_itself(mesh, plane)) << e.what();
+      ++refused;
     }
     if (::testing::Test::HasFailure()) return;  // one failing plane says enough
   }
+  RecordProperty("planes_refused_for_self_intersection", refused);
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedModels, PlaneCutSweep, ::testing::ValuesIn(sweep_models()),

@@ -19,7 +19,7 @@ struct CutResult {
 // The input must be a closed, consistently oriented 2-manifold. The section is capped by a
 // constrained Delaunay triangulation of its loops (holes and islands handled). A plane that misses
 // the mesh yields the whole mesh on one side.
-// Vertices within 1e-5 of the bounding-box diagonal from the plane count as lying in it; faces
+// Vertices within 1e-6 of the bounding-box diagonal from the plane count as lying in it; faces
 // lying in the plane stay with the side their material is on. Where the material of one side
 // touches itself only at a point of the section, that point is duplicated so each part stays a
 // 2-manifold. Throws InvalidMesh when the input is not closed and oriented, or intersects itself
