@@ -240,12 +240,12 @@ void SimPrinter::update_heaters(SimTime t) {
 SimTime SimPrinter::next_event() const {
   SimTime next = SimTime::max();
   auto consider = [&](SimTime t) { next = std::min(next, std::max(t, clock_ + SimTime{1})); };
-  if (!in_wire_.empty()) {
-    const InFlight& f = in_wire_.front();
-    consider(f.start + byte_time() * static_cast<std::int64_t>(f.delivered + 1));
-  }
+  if (const auto arrival = next_arrival_that_matters()) consider(*arrival);
   if (halted_) return next;
-  if (booting_) consider(boot_until_);
+  if (booting_) {
+    consider(boot_until_);
+    return next;
+  }
   if (hang_forever_) return next;
   if (hang_until_ > clock_) {
     consider(hang_until_);
@@ -259,6 +259,21 @@ SimTime SimPrinter::next_event() const {
   if (autoreport_interval_ > SimTime{0}) consider(autoreport_next_);
   if (config_.faults.wait_seconds > 0 && !executing_ && ring_.empty()) consider(wait_next_);
   return next;
+}
+
+std::optional<SimTime> SimPrinter::next_arrival_that_matters() const {
+  // Bytes are taken in bulk at the next wake-up; that changes nothing as long as it happens at each
+  // line end (where the firmware and the emergency parser act) and before the UART buffer would
+  // fill up while the firmware could still have emptied it.
+  const std::size_t room = config_.rx_buffer > rx_.size() ? config_.rx_buffer - rx_.size() : 0;
+  std::size_t counted = 0;
+  for (const InFlight& f : in_wire_) {
+    for (std::size_t i = f.delivered; i < f.bytes.size(); ++i) {
+      ++counted;
+      if (is_eol(f.bytes[i]) || counted == room) return f.start + byte_time() * static_cast<std::int64_t>(i + 1);
+    }
+  }
+  return std::nullopt;
 }
 
 SimTime SimPrinter::blocked_until() const {

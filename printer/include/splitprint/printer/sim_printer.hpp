@@ -133,6 +133,7 @@ class SimPrinter {
   SimTime wall(double physical_seconds) const;
   SimTime byte_time() const;
   SimTime blocked_until() const;
+  std::optional<SimTime> next_arrival_that_matters() const;
   int planner_free() const;
 
   SimConfig config_;
