@@ -17,5 +17,6 @@ class CommandFailed : public std::runtime_error {
 
 void add_sim_command(CLI::App& app);
 void add_cut_command(CLI::App& app);
+void add_partition_command(CLI::App& app);
 
 }  // namespace splitprint::cli

@@ -3,6 +3,10 @@
 #include "../../core/src/partition/procedures.hpp"
 #include "shapes.hpp"
 
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/partition.hpp>
+#include <splitprint/core/printability.hpp>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -138,6 +142,95 @@ TEST(ExtractBase, AnArchLegComesOffBelowTheBridge) {
   // At least the leg below the bridge; the bridge's underside limits it.
   EXPECT_GE(cut->extracted_volume, 1000.0 - 1.0);
   EXPECT_LT(cut->extracted_volume, 5000.0);
+}
+
+// Every part of a result: closed (volume positive), in print pose (on z = 0, build direction +z),
+// printable there, fitting the bed, and the volumes adding up to the input's.
+void expect_valid_partition(const Mesh& input, const PartitionResult& result, double theta, const BuildVolume& bed,
+                            const PrintabilityTolerance& tolerance = {}) {
+  ASSERT_TRUE(result.found());
+  double total = 0.0;
+  for (const auto& part : result.parts) {
+    const BoundingBox box = bounding_box(part.mesh);
+    EXPECT_NEAR(box.min.z(), 0.0, 1e-6);
+    EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, theta, tolerance).printable);
+    EXPECT_TRUE(fits_build_volume(part.mesh, bed));
+    const Eigen::Matrix3d r = part.to_print.topLeftCorner<3, 3>();
+    EXPECT_NEAR((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-9);
+    EXPECT_NEAR(r.determinant(), 1.0, 1e-9);
+    EXPECT_NEAR((r * part.build_direction - Vec3::UnitZ()).norm(), 0.0, 1e-9);
+    EXPECT_GT(part.volume, 0.0);
+    total += part.volume;
+  }
+  EXPECT_NEAR(total, signed_volume(input), 1e-6 * signed_volume(input));
+}
+
+TEST(Partition, APrintableBoxStaysWhole) {
+  const Mesh cube = box(20, 30, 40);
+  PartitionOptions options;
+  options.theta_crit_deg = 135;
+  const PartitionResult result = partition_mesh(cube, options);
+  expect_valid_partition(cube, result, 135, options.bed);
+  EXPECT_EQ(result.parts.size(), 1u);
+  EXPECT_EQ(result.cuts, 0);
+}
+
+TEST(Partition, AJackIsCutIntoPrintableParts) {
+  const Mesh j = test::jack(50);
+  PartitionOptions options;
+  options.theta_crit_deg = 135;
+  options.cut_budget = 200;
+  options.threads = 2;
+  const PartitionResult result = partition_mesh(j, options);
+  expect_valid_partition(j, result, 135, options.bed);
+  EXPECT_GE(result.parts.size(), 2u);
+  EXPECT_LE(result.parts.size(), 4u);
+}
+
+TEST(Partition, IsDeterministicForASeedAndThreadCount) {
+  const Mesh j = test::jack(50);
+  PartitionOptions options;
+  options.theta_crit_deg = 150;
+  options.cut_budget = 100;
+  options.threads = 2;
+  options.seed = 42;
+  const PartitionResult a = partition_mesh(j, options);
+  const PartitionResult b = partition_mesh(j, options);
+  ASSERT_EQ(a.parts.size(), b.parts.size());
+  EXPECT_EQ(a.cuts, b.cuts);
+  for (std::size_t i = 0; i < a.parts.size(); ++i) {
+    EXPECT_EQ(a.parts[i].mesh.n_faces(), b.parts[i].mesh.n_faces());
+    EXPECT_DOUBLE_EQ(a.parts[i].volume, b.parts[i].volume);
+  }
+}
+
+TEST(Partition, CutsAPartTooLargeForTheBed) {
+  const Mesh bar = box(300, 20, 20);
+  PartitionOptions options;
+  options.theta_crit_deg = 150;
+  options.cut_budget = 200;
+  const PartitionResult result = partition_mesh(bar, options);
+  expect_valid_partition(bar, result, 150, options.bed);
+  EXPECT_GE(result.parts.size(), 2u);
+}
+
+TEST(Partition, TheProgressCallbackCancels) {
+  const Mesh j = test::jack(50);
+  PartitionOptions options;
+  options.theta_crit_deg = 135;
+  options.cut_budget = 100000;
+  options.progress = [](double, std::string_view) { return false; };
+  EXPECT_THROW(partition_mesh(j, options), Cancelled);
+}
+
+TEST(Partition, Table1ParametersFollowThetaAndBudget) {
+  const SearchParameters p135 = table1_parameters(135, 3000);
+  EXPECT_DOUBLE_EQ(p135.p_call, 0.985);
+  EXPECT_DOUBLE_EQ(p135.p_t_junction, 0.2);
+  const SearchParameters p160 = table1_parameters(160, 1000);  // 160° uses 150°'s
+  EXPECT_DOUBLE_EQ(p160.p_call, 0.965);
+  EXPECT_DOUBLE_EQ(p160.p_tip, 0.6);
+  EXPECT_EQ(p160.max_depth, 15);
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <set>
+#include <tuple>
 #include <numbers>
 #include <stdexcept>
 #include <unordered_map>
@@ -191,6 +194,58 @@ core::Mesh torus(double major, double minor, int n_major, int n_minor) {
     for (int j = 0; j < n_minor; ++j) add_quad(soup, id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
   }
   return core::mesh_from_soup(soup);
+}
+
+core::Mesh voxel_solid(const std::vector<std::array<int, 3>>& cells, double cell) {
+  auto key = [](const std::array<int, 3>& c) { return std::make_tuple(c[0], c[1], c[2]); };
+  std::set<std::tuple<int, int, int>> filled;
+  for (const auto& c : cells) filled.insert(key(c));
+  TriangleSoup soup;
+  std::map<std::tuple<int, int, int>, int> index;
+  auto vertex = [&](const std::array<int, 3>& p) {
+    auto [it, inserted] = index.try_emplace(key(p), static_cast<int>(soup.vertices.size()));
+    if (inserted) soup.vertices.emplace_back(p[0] * cell, p[1] * cell, p[2] * cell);
+    return it->second;
+  };
+  for (const auto& c : cells) {
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int sign : {-1, 1}) {
+        std::array<int, 3> n = c;
+        n[axis] += sign;
+        if (filled.count(key(n))) continue;
+        const int u = (axis + 1) % 3, w = (axis + 2) % 3;  // (u, w, axis) is right-handed
+        std::array<int, 3> base = c;
+        if (sign > 0) base[axis] += 1;
+        std::array<int, 4> q{};
+        const int du[4] = {0, 1, 1, 0}, dw[4] = {0, 0, 1, 1};
+        for (int k = 0; k < 4; ++k) {
+          std::array<int, 3> p = base;
+          p[u] += du[k];
+          p[w] += dw[k];
+          q[k] = vertex(p);
+        }
+        // Counter-clockwise in (u, w) faces +axis; reverse for the -axis side.
+        if (sign > 0) {
+          add_quad(soup, q[0], q[1], q[2], q[3]);
+        } else {
+          add_quad(soup, q[0], q[3], q[2], q[1]);
+        }
+      }
+    }
+  }
+  return core::mesh_from_soup(soup);
+}
+
+core::Mesh jack(double length) {
+  std::vector<std::array<int, 3>> cells;
+  for (int i = 0; i < 5; ++i) {
+    cells.push_back({i, 2, 2});
+    if (i != 2) {
+      cells.push_back({2, i, 2});
+      cells.push_back({2, 2, i});
+    }
+  }
+  return voxel_solid(cells, length / 5.0);
 }
 
 }  // namespace splitprint::test

@@ -51,4 +51,12 @@ core::Mesh bicone(double radius, double lower_height, double upper_height, int s
 // divisible by 4 there are vertices exactly at the top, bottom, inner and outer extremes.
 core::Mesh torus(double major, double minor, int n_major, int n_minor);
 
+// The union of unit cubes at the given integer cells, scaled by `cell`. Cells may touch by whole
+// faces only (no edge- or corner-only contact, which would be non-manifold).
+core::Mesh voxel_solid(const std::vector<std::array<int, 3>>& cells, double cell);
+
+// Three orthogonal square bars, `length` long and length/5 thick, crossing at their centres: whichever
+// way it lies, bars overhang, so it needs cutting (like examples/jack.obj).
+core::Mesh jack(double length);
+
 }  // namespace splitprint::test

@@ -1,0 +1,248 @@
+// `splitprint partition MODEL --theta DEG --out DIR ...`: support-free parts by planar cuts, written
+// atomically (a temporary folder beside DIR, renamed into place when complete).
+
+#include "commands.hpp"
+#include "model_options.hpp"
+
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/mesh_io.hpp>
+#include <splitprint/core/partition.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <random>
+#include <sstream>
+
+namespace splitprint::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct PartitionCommand {
+  ModelOptions model;
+  double theta_crit_deg = 0.0;
+  std::string out;
+  int cuts = 0;
+  std::uint64_t seed = 1;
+  std::string bed = "250,210,210";
+  int threads = 0;
+  std::string tolerance = "strict";
+  bool json = false;
+};
+
+core::BuildVolume parse_bed(const std::string& text) {
+  core::BuildVolume bed;
+  char c1 = 0, c2 = 0;
+  std::istringstream in(text);
+  if (!(in >> bed.x >> c1 >> bed.y >> c2 >> bed.z) || c1 != ',' || c2 != ',' || !(in >> std::ws).eof() ||
+      !(bed.x > 0 && bed.y > 0 && bed.z > 0)) {
+    throw CommandFailed("--bed wants three positive sizes in mm, X,Y,Z (e.g. 250,210,210), not \"" + text + "\"");
+  }
+  return bed;
+}
+
+// Distinct colours for the preview: hues spread by the golden ratio.
+std::array<unsigned char, 3> part_colour(int index) {
+  if (index < 0) return {128, 128, 128};
+  const double h = std::fmod(index * 0.618033988749895, 1.0) * 6.0;
+  const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
+  const double s = 0.75, v = 0.95;
+  std::array<double, 3> rgb{};
+  switch (static_cast<int>(h)) {
+    case 0: rgb = {1, x, 0}; break;
+    case 1: rgb = {x, 1, 0}; break;
+    case 2: rgb = {0, 1, x}; break;
+    case 3: rgb = {0, x, 1}; break;
+    case 4: rgb = {x, 0, 1}; break;
+    default: rgb = {1, 0, x}; break;
+  }
+  std::array<unsigned char, 3> out{};
+  for (int k = 0; k < 3; ++k) out[k] = static_cast<unsigned char>(255.0 * v * (1.0 - s + s * rgb[k]));
+  return out;
+}
+
+nlohmann::json matrix_json(const Eigen::Matrix4d& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < 4; ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// A fresh folder beside `target` that no one else uses.
+fs::path make_temporary_folder(const fs::path& target) {
+  std::random_device device;
+  std::uniform_int_distribution<unsigned> digits(0, 0xffffff);
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    char suffix[16];
+    std::snprintf(suffix, sizeof suffix, ".tmp-%06x", digits(device));
+    fs::path candidate = target;
+    candidate += suffix;
+    std::error_code ec;
+    if (fs::create_directory(candidate, ec)) return candidate;
+    if (ec) throw core::IoError("cannot create " + candidate.string() + ": " + ec.message());
+  }
+  throw core::IoError("cannot create a temporary folder beside " + target.string());
+}
+
+// Puts the finished folder in place of `target`: an absent or empty target, or an earlier partition
+// output (it holds partition.json); anything else is left alone.
+void move_into_place(const fs::path& staged, const fs::path& target) {
+  std::error_code ec;
+  if (fs::exists(target, ec)) {
+    if (!fs::is_directory(target) || (!fs::is_empty(target) && !fs::exists(target / "partition.json"))) {
+      throw core::IoError(target.string() + " exists and is not an empty folder or an earlier partition output; "
+                          "not replacing it");
+    }
+    fs::path old = target;
+    old += ".old";
+    fs::remove_all(old, ec);
+    fs::rename(target, old, ec);
+    if (ec) throw core::IoError("cannot move the old " + target.string() + " aside: " + ec.message());
+    fs::rename(staged, target, ec);
+    if (ec) throw core::IoError("cannot rename " + staged.string() + " to " + target.string() + ": " + ec.message());
+    fs::remove_all(old, ec);
+    return;
+  }
+  fs::rename(staged, target, ec);
+  if (ec) throw core::IoError("cannot rename " + staged.string() + " to " + target.string() + ": " + ec.message());
+}
+
+void write_text_file(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) throw core::IoError("cannot write " + path.string());
+}
+
+void write_outputs(const fs::path& folder, const LoadedModel& loaded, const PartitionCommand& command,
+                   const core::PartitionResult& result, nlohmann::json& summary) {
+  nlohmann::json parts = nlohmann::json::array();
+  for (std::size_t i = 0; i < result.parts.size(); ++i) {
+    const core::PartitionPart& part = result.parts[i];
+    char name[32];
+    std::snprintf(name, sizeof name, "part-%03zu.stl", i);
+    core::write_stl_binary(folder / name, part.mesh);
+    parts.push_back({{"file", name},
+                     {"to_print", matrix_json(part.to_print)},
+                     {"volume_mm3", part.volume},
+                     {"faces", part.mesh.n_faces()},
+                     {"base_area_mm2", part.base_area},
+                     {"overhang_area_mm2", part.overhang_area},
+                     {"weighted_violation_area_mm2", part.weighted_violation_area},
+                     {"build_direction", {part.build_direction.x(), part.build_direction.y(), part.build_direction.z()}}});
+  }
+  summary = {{"input", loaded.path.string()},
+             {"theta_crit_deg", command.theta_crit_deg},
+             {"units", "mm"},
+             {"scale", loaded.scale},
+             {"tolerance", command.tolerance},
+             {"parts", parts},
+             {"stats",
+              {{"cuts", result.cuts},
+               {"seconds", result.seconds},
+               {"seed", command.seed},
+               {"threads", result.threads},
+               {"parts_before_post_processing", result.parts_before_post_processing}}}};
+  write_text_file(folder / "partition.json", summary.dump(1) + "\n");
+
+  const std::vector<int> label = core::part_of_each_face(loaded.mesh, result.parts);
+  std::vector<std::array<unsigned char, 3>> colours;
+  colours.reserve(label.size());
+  for (int l : label) colours.push_back(part_colour(l));
+  core::write_ply_face_colours(folder / "preview.ply", loaded.mesh, colours);
+}
+
+void run(const PartitionCommand& command) {
+  if (!(command.theta_crit_deg > 90.0 && command.theta_crit_deg < 180.0)) {
+    throw CommandFailed("--theta must be between 90 and 180 degrees (exclusive)");
+  }
+  if (command.tolerance != "strict" && command.tolerance != "paper") {
+    throw CommandFailed("--tolerance must be strict or paper, not \"" + command.tolerance + "\"");
+  }
+  core::PartitionOptions options;
+  options.theta_crit_deg = command.theta_crit_deg;
+  options.cut_budget = command.cuts;
+  options.seed = command.seed;
+  options.threads = command.threads;
+  options.paper_tolerance = command.tolerance == "paper";
+  options.bed = parse_bed(command.bed);
+  const fs::path target = fs::absolute(command.out).lexically_normal();
+  if (target.has_parent_path() && !fs::is_directory(target.parent_path())) {
+    throw core::IoError("cannot write " + target.string() + ": " + target.parent_path().string() + " is not a folder");
+  }
+
+  const LoadedModel loaded = command.model.load();
+  auto last_report = std::chrono::steady_clock::now();
+  options.progress = [&](double fraction, std::string_view stage) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_report >= std::chrono::seconds(1)) {
+      std::cerr << "splitprint: partition: " << static_cast<int>(100.0 * fraction) << "% of the cut budget, " << stage
+                << "\n";
+      last_report = now;
+    }
+    return true;
+  };
+  const core::PartitionResult result = core::partition_mesh(loaded.mesh, options);
+  if (!result.found()) {
+    throw CommandFailed("no support-free partition of " + command.model.model + " at theta " +
+                            std::to_string(command.theta_crit_deg) + " found within " + std::to_string(result.cuts) +
+                            " cuts; nothing written (try more --cuts or another --seed)",
+                        4);
+  }
+
+  const fs::path staged = make_temporary_folder(target);
+  nlohmann::json summary;
+  try {
+    write_outputs(staged, loaded, command, result, summary);
+    move_into_place(staged, target);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(staged, ec);
+    throw;
+  }
+  if (command.json) {
+    std::cout << summary.dump(1) << "\n";
+  } else {
+    std::cout << result.parts.size() << " parts (" << result.parts_before_post_processing
+              << " before merging) in " << result.seconds << " s, " << result.cuts << " cuts; written to "
+              << target.string() << "\n";
+  }
+}
+
+}  // namespace
+
+void add_partition_command(CLI::App& app) {
+  auto command = std::make_shared<PartitionCommand>();
+  CLI::App* sub = app.add_subcommand("partition", "Cut a model by planes into parts that print without support");
+  command->model.add_to(*sub);
+  sub->add_option("--theta", command->theta_crit_deg, "Critical protrusion angle θcrit in degrees (e.g. 150)")
+      ->required()
+      ->type_name("DEG");
+  sub->add_option("--out", command->out, "Output folder (replaced atomically)")->required()->type_name("DIR");
+  sub->add_option("--cuts", command->cuts, "Cut budget (default 3000 at θcrit ≤ 142.5°, else 1000)")
+      ->check(CLI::PositiveNumber)
+      ->type_name("N");
+  sub->add_option("--seed", command->seed, "Random seed (results are reproducible per seed and thread count)")
+      ->type_name("S");
+  sub->add_option("--bed", command->bed, "Build volume X,Y,Z in mm (default 250,210,210)")->type_name("X,Y,Z");
+  sub->add_option("--threads", command->threads, "Search threads (default: every core)")
+      ->check(CLI::NonNegativeNumber)
+      ->type_name("N");
+  sub->add_option("--tolerance", command->tolerance,
+                  "strict (default: no face beyond θcrit) or paper (the authors' implementation's rule)")
+      ->type_name("strict|paper");
+  sub->add_flag("--json", command->json, "Print partition.json on stdout");
+  sub->callback([command] { run(*command); });
+}
+
+}  // namespace splitprint::cli

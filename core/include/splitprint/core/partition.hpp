@@ -1,0 +1,82 @@
+#pragma once
+// Support-free partitioning by planar cuts (Karasik, Fattal & Werman 2019, §4): a randomised
+// recursive search over base extraction, tip extraction, T-junction splitting and random planes,
+// then merging and plane retraction (§4.5). Every part fits the build volume and is printable at
+// θcrit from its own build direction.
+
+#include <splitprint/core/mesh.hpp>
+#include <splitprint/core/printability.hpp>
+#include <splitprint/core/progress.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace splitprint::core {
+
+// The search's probabilities (the paper's Table 1): which procedure to try (P_rand is the rest),
+// and the chance p_call·q^depth of trying another one at the same recursion level.
+struct SearchParameters {
+  double p_call = 0.965;
+  double q = 0.72;
+  double p_tip = 0.6;
+  double p_base = 0.3;
+  double p_t_junction = 0.1;
+  int max_depth = 15;
+};
+
+// Table 1's row for θcrit (≤ 142.5° uses the 135° rows, above the 150° ones) and the cut budget
+// (the nearest of 1k, 3k, 5k).
+SearchParameters table1_parameters(double theta_crit_deg, int cut_budget);
+
+struct BuildVolume {
+  double x = 250.0, y = 210.0, z = 210.0;  // mm; the xy footprint may turn by 90°
+};
+
+struct PartitionOptions {
+  double theta_crit_deg = 150.0;
+  int cut_budget = 0;  // 0: 3000 at θcrit ≤ 142.5°, else 1000 (the paper's Table 2 protocol)
+  std::uint64_t seed = 1;
+  int threads = 0;     // 0: every hardware thread
+  bool paper_tolerance = false;  // PrintabilityTolerance::paper(longest side) instead of strict
+  BuildVolume bed;
+  bool post_process = true;      // §4.5 merge and retraction
+  ProgressCallback progress;     // fraction of the cut budget used; "best N parts" in the stage
+};
+
+struct PartitionPart {
+  Mesh mesh;                      // in its print pose: build direction +z, resting on z = 0
+  Eigen::Matrix4d to_print;       // rigid map from input coordinates to the print pose
+  Vec3 build_direction;           // in input coordinates
+  double volume = 0.0;
+  double base_area = 0.0;         // area of the faces on the bed
+  double overhang_area = 0.0;     // area of faces beyond θcrit (non-zero only with paper tolerance)
+  double weighted_violation_area = 0.0;
+};
+
+struct PartitionResult {
+  std::vector<PartitionPart> parts;  // empty when no support-free partition was found
+  int cuts = 0;                      // plane cuts the search performed
+  int parts_before_post_processing = 0;
+  double seconds = 0.0;
+  int threads = 1;
+  bool found() const { return !parts.empty(); }
+};
+
+// The input must be a closed, oriented 2-manifold (one or more components). Deterministic for a
+// given seed and thread count. Throws Cancelled when the progress callback asks to stop.
+PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options);
+
+// The rigid transform taking `mesh` with build direction d to its print pose (d → +z, lowest point
+// on z = 0, footprint's corner at the origin, turned 90° about z when that fits the bed better).
+Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const BuildVolume& bed);
+
+// For each face of `input` (in the coordinates partition_mesh was given), the index of the part that
+// contains a point just inside the face's centroid, or -1 where none does: for a coloured preview.
+std::vector<int> part_of_each_face(const Mesh& input, const std::vector<PartitionPart>& parts);
+
+// Whether the mesh in its print pose fits the build volume.
+bool fits_build_volume(const Mesh& posed, const BuildVolume& bed);
+
+}  // namespace splitprint::core

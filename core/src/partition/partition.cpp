@@ -1,0 +1,274 @@
+// The public partitioner: Table 1 parameters, parallel independent searches, post-processing and
+// the print pose of every part.
+
+#include "search.hpp"
+
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/partition.hpp>
+#include <splitprint/core/plane_cut.hpp>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <future>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <thread>
+
+namespace splitprint::core {
+
+namespace {
+
+constexpr double kRetractionMm = 2.0;
+
+// The input's connected components: a plane below the whole mesh leaves every component above it.
+std::vector<Mesh> components(const Mesh& mesh) {
+  const BoundingBox box = bounding_box(mesh);
+  const Plane below{Vec3::UnitZ(), box.min.z() - 1.0 - box.diagonal()};
+  CutResult result = plane_cut(mesh, below);
+  return std::move(result.above);
+}
+
+// Heights within this of the lowest count as resting on the bed.
+double bed_epsilon(const Mesh& mesh) { return 1e-6 * std::max(bounding_box(mesh).diagonal(), 1e-9); }
+
+// Point-in-solid by the parity of crossings of the ray going up (+z) from the point, with the
+// triangles bucketed by their xy bounding boxes.
+class InsideTest {
+ public:
+  explicit InsideTest(const Mesh& mesh) {
+    for (auto f : mesh.faces()) {
+      auto fv = mesh.cfv_iter(f);
+      const Vec3 a = mesh.point(*fv), b = mesh.point(*++fv), c = mesh.point(*++fv);
+      triangles_.push_back({a, b, c});
+    }
+    const BoundingBox box = bounding_box(mesh);
+    lo_ = box.min;
+    hi_ = box.max;
+    cells_ = std::max(1, static_cast<int>(std::sqrt(triangles_.size() / 8.0)));
+    buckets_.resize(static_cast<std::size_t>(cells_) * cells_);
+    for (std::size_t t = 0; t < triangles_.size(); ++t) {
+      const auto& [a, b, c] = triangles_[t];
+      const auto [i0, j0] = cell(a.cwiseMin(b).cwiseMin(c));
+      const auto [i1, j1] = cell(a.cwiseMax(b).cwiseMax(c));
+      for (int i = i0; i <= i1; ++i) {
+        for (int j = j0; j <= j1; ++j) buckets_[static_cast<std::size_t>(i) * cells_ + j].push_back(t);
+      }
+    }
+  }
+
+  bool contains(const Vec3& p) const {
+    if ((p.array() < lo_.array()).any() || (p.array() > hi_.array()).any()) return false;
+    const auto [i, j] = cell(p);
+    int crossings = 0;
+    for (std::size_t t : buckets_[static_cast<std::size_t>(i) * cells_ + j]) {
+      const auto& [a, b, c] = triangles_[t];
+      const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
+      if (det == 0.0) continue;
+      const double w1 = ((b.x() - p.x()) * (c.y() - p.y()) - (c.x() - p.x()) * (b.y() - p.y())) / det;
+      const double w2 = ((c.x() - p.x()) * (a.y() - p.y()) - (a.x() - p.x()) * (c.y() - p.y())) / det;
+      const double w3 = 1.0 - w1 - w2;
+      if (w1 > 0.0 && w2 > 0.0 && w3 > 0.0 && w1 * a.z() + w2 * b.z() + w3 * c.z() > p.z()) ++crossings;
+    }
+    return crossings % 2 == 1;
+  }
+
+ private:
+  std::pair<int, int> cell(const Vec3& p) const {
+    const Vec3 span = (hi_ - lo_).cwiseMax(Vec3::Constant(1e-12));
+    auto index = [&](double x, double l, double s) {
+      return std::clamp(static_cast<int>((x - l) / s * cells_), 0, cells_ - 1);
+    };
+    return {index(p.x(), lo_.x(), span.x()), index(p.y(), lo_.y(), span.y())};
+  }
+
+  std::vector<std::array<Vec3, 3>> triangles_;
+  Vec3 lo_, hi_;
+  int cells_ = 1;
+  std::vector<std::vector<std::size_t>> buckets_;
+};
+
+}  // namespace
+
+std::vector<int> part_of_each_face(const Mesh& input, const std::vector<PartitionPart>& parts) {
+  std::vector<InsideTest> tests;
+  tests.reserve(parts.size());
+  for (const auto& part : parts) tests.emplace_back(part.mesh);
+  const double inset = 1e-4 * std::max(bounding_box(input).longest_side(), 1e-9);
+  std::vector<int> label(input.n_faces(), -1);
+  for (auto f : input.faces()) {
+    Vec3 centroid = Vec3::Zero();
+    for (auto v : input.fv_range(f)) centroid += input.point(v);
+    const Vec3 inside = centroid / 3.0 - inset * face_unit_normal(input, f);
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const Vec3 posed = parts[i].to_print.topLeftCorner<3, 3>() * inside + parts[i].to_print.topRightCorner<3, 1>();
+      if (tests[i].contains(posed)) {
+        label[f.idx()] = static_cast<int>(i);
+        break;
+      }
+    }
+  }
+  return label;
+}
+
+SearchParameters table1_parameters(double theta_crit_deg, int cut_budget) {
+  // Rows: P_call, q, P_tip, P_base, P_T.
+  struct Row {
+    double p_call, q, p_tip, p_base, p_t;
+  };
+  static constexpr Row k135[] = {{0.995, 0.68, 0.5, 0.3, 0.1}, {0.985, 0.76, 0.5, 0.2, 0.2}, {0.995, 0.8, 0.6, 0.3, 0.1}};
+  static constexpr Row k150[] = {{0.965, 0.72, 0.6, 0.3, 0.1}, {0.99, 0.68, 0.7, 0.2, 0.1}, {0.995, 0.8, 0.6, 0.3, 0.1}};
+  const Row* rows = theta_crit_deg <= 142.5 ? k135 : k150;
+  const int column = cut_budget < 2000 ? 0 : cut_budget < 4000 ? 1 : 2;
+  const Row& r = rows[column];
+  SearchParameters p;
+  p.p_call = r.p_call;
+  p.q = r.q;
+  p.p_tip = r.p_tip;
+  p.p_base = r.p_base;
+  p.p_t_junction = r.p_t;
+  return p;
+}
+
+Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const BuildVolume& bed) {
+  const Eigen::Matrix3d up =
+      Eigen::Quaterniond::FromTwoVectors(build_direction.normalized(), Vec3::UnitZ()).toRotationMatrix();
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
+  for (auto v : mesh.vertices()) {
+    const Vec3 p = up * mesh.point(v);
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  Eigen::Matrix3d rotation = up;
+  const Vec3 extent = hi - lo;
+  // Turn the footprint a quarter when its long side fits only along the bed's other axis.
+  if ((extent.x() > bed.x || extent.y() > bed.y) && extent.y() <= bed.x && extent.x() <= bed.y) {
+    const Eigen::Matrix3d quarter = Eigen::AngleAxisd(std::numbers::pi / 2.0, Vec3::UnitZ()).toRotationMatrix();
+    rotation = quarter * up;
+    const Vec3 a = quarter * lo, b = quarter * hi;
+    lo = a.cwiseMin(b);
+  }
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+  pose.topLeftCorner<3, 3>() = rotation;
+  pose.topRightCorner<3, 1>() = -lo;
+  return pose;
+}
+
+bool fits_build_volume(const Mesh& posed, const BuildVolume& bed) {
+  const Vec3 e = bounding_box(posed).extent();
+  const double slack = 1e-6 * std::max(e.maxCoeff(), 1.0);
+  return e.x() <= bed.x + slack && e.y() <= bed.y + slack && e.z() <= bed.z + slack;
+}
+
+PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const double theta = options.theta_crit_deg;
+  const int budget = options.cut_budget > 0 ? options.cut_budget : (theta <= 142.5 ? 3000 : 1000);
+  const double size = bounding_box(mesh).longest_side();
+
+  partition::SearchSettings base_settings;
+  base_settings.ctx.theta_crit_deg = theta;
+  base_settings.ctx.model_size = size;
+  base_settings.ctx.tolerance =
+      options.paper_tolerance ? PrintabilityTolerance::paper(size) : PrintabilityTolerance::strict();
+  base_settings.params = table1_parameters(theta, budget);
+  base_settings.bed = options.bed;
+
+  if (options.progress && !options.progress(0.0, "judging the input")) throw Cancelled();
+  std::vector<partition::NodePtr> roots;
+  for (Mesh& component : components(mesh)) {
+    roots.push_back(partition::make_node(std::move(component), std::nullopt, base_settings));
+  }
+
+  const int threads = std::max(
+      1, options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  partition::SearchMonitor monitor;
+  std::vector<std::future<std::pair<std::vector<partition::NodePtr>, int>>> searches;
+  for (int t = 0; t < threads; ++t) {
+    partition::SearchSettings settings = base_settings;
+    settings.cut_budget = budget / threads + (t < budget % threads ? 1 : 0);
+    searches.push_back(std::async(std::launch::async, [settings, &roots, &monitor, seed = options.seed, t] {
+      std::seed_seq sequence{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                             static_cast<std::uint32_t>(t)};
+      partition::Rng rng(sequence);
+      int cuts = 0;
+      try {
+        auto best = partition::run_search(roots, settings, rng, monitor, cuts);
+        return std::make_pair(std::move(best), cuts);
+      } catch (...) {
+        monitor.cancelled = true;  // stop the other threads too; the exception reaches the caller
+        throw;
+      }
+    }));
+  }
+  // This thread reports progress while the searches run.
+  bool cancelled = false;
+  for (auto& search : searches) {
+    while (search.wait_for(std::chrono::milliseconds(200)) != std::future_status::ready) {
+      if (options.progress && !cancelled) {
+        const int best = monitor.best_parts.load();
+        const std::string stage =
+            best > 0 ? "searching, best " + std::to_string(best) + " parts" : "searching, no partition yet";
+        if (!options.progress(std::min(1.0, monitor.cuts.load() / static_cast<double>(budget)), stage)) {
+          cancelled = true;
+          monitor.cancelled = true;
+        }
+      }
+    }
+  }
+  PartitionResult result;
+  result.threads = threads;
+  std::vector<partition::NodePtr> best;
+  std::exception_ptr failure;
+  for (auto& search : searches) {
+    try {
+      auto [leaves, cuts] = search.get();
+      result.cuts += cuts;
+      if (!leaves.empty() && (best.empty() || leaves.size() < best.size())) best = std::move(leaves);
+    } catch (...) {
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  if (cancelled) throw Cancelled();
+  if (failure) std::rethrow_exception(failure);
+  if (best.empty()) {
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+  }
+  result.parts_before_post_processing = static_cast<int>(best.size());
+  if (options.post_process) {
+    if (options.progress && !options.progress(1.0, "post-processing")) throw Cancelled();
+    best = partition::post_process(std::move(best), base_settings, kRetractionMm, result.cuts);
+  }
+
+  std::stable_sort(best.begin(), best.end(), [](const auto& a, const auto& b) { return a->volume > b->volume; });
+  for (const auto& leaf : best) {
+    PartitionPart part;
+    part.build_direction = *leaf->build_direction;
+    part.to_print = print_pose(leaf->mesh, part.build_direction, options.bed);
+    part.mesh = leaf->mesh;
+    transform(part.mesh, part.to_print.topLeftCorner<3, 3>(), part.to_print.topRightCorner<3, 1>());
+    part.volume = signed_volume(part.mesh);
+    const Plane bed{Vec3::UnitZ(), 0.0};
+    const PrintabilityReport report = check_printable(part.mesh, bed, theta, base_settings.ctx.tolerance);
+    part.overhang_area = report.overhang_area;
+    part.weighted_violation_area = report.weighted_violation_area;
+    const double eps = bed_epsilon(part.mesh);
+    for (auto f : part.mesh.faces()) {
+      bool on_bed = true;
+      for (auto v : part.mesh.fv_range(f)) on_bed = on_bed && part.mesh.point(v).z() <= eps;
+      if (on_bed) part.base_area += face_area(part.mesh, f);
+    }
+    result.parts.push_back(std::move(part));
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace splitprint::core

@@ -1,0 +1,337 @@
+// §4.4 Algorithm 3, the randomised recursive search, and §4.5's post-processing on the cut tree.
+
+#include "search.hpp"
+
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/orientation.hpp>
+#include <splitprint/core/plane_cut.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace splitprint::core::partition {
+
+namespace {
+
+bool fits(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
+  Mesh posed = mesh;
+  const Eigen::Matrix4d pose = print_pose(mesh, direction, bed);
+  transform(posed, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
+  return fits_build_volume(posed, bed);
+}
+
+bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings) {
+  const PrintabilityReport report =
+      check_printable(mesh, bed_plane(mesh, direction), settings.ctx.theta_crit_deg, settings.ctx.tolerance);
+  return report.printable && fits(mesh, direction, settings.bed);
+}
+
+// The hinted directions first (cheap), then the general orientation search.
+std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings) {
+  for (const Vec3& d : hints) {
+    if (printable_from(mesh, d, settings)) return d;
+  }
+  OrientationOptions options;
+  options.tolerance = settings.ctx.tolerance;
+  const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options);
+  if (found.printable && fits(mesh, found.build_direction, settings.bed)) return found.build_direction;
+  return std::nullopt;
+}
+
+double distance_to_box(const Vec3& p, const BoundingBox& box) {
+  return (p - p.cwiseMax(box.min).cwiseMin(box.max)).norm();
+}
+
+// The pieces a proposal's cut makes of `parent`, judged; empty when the cut failed or changed nothing.
+std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposal, int cut_id,
+                               const SearchSettings& settings) {
+  CutResult result;
+  try {
+    result = plane_cut(parent->mesh, proposal.plane);
+  } catch (const InvalidMesh&) {
+    return {};  // a degenerate section; the search simply tries something else
+  }
+  std::vector<Mesh>& extracted_side = proposal.extracted_side > 0 ? result.above : result.below;
+  std::vector<Mesh>& other_side = proposal.extracted_side > 0 ? result.below : result.above;
+  const std::size_t count = result.above.size() + result.below.size();
+  if (count <= 1) {
+    // The plane missed: the proposal says the whole piece prints from its direction.
+    if (count == 0 || !proposal.build_direction) return {};
+    const Vec3 hint = *proposal.build_direction;
+    auto node = std::make_shared<Node>(*parent);
+    if (!printable_from(node->mesh, hint, settings)) return {};
+    node->build_direction = hint;
+    return {node};
+  }
+  // The extracted sub-part: the component on its side nearest the anchor.
+  std::size_t chosen = extracted_side.size();
+  double nearest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < extracted_side.size(); ++i) {
+    const double dist = distance_to_box(proposal.anchor, bounding_box(extracted_side[i]));
+    if (dist < nearest) {
+      nearest = dist;
+      chosen = i;
+    }
+  }
+  std::vector<NodePtr> pieces;
+  auto add = [&](Mesh mesh, bool extracted) {
+    auto node = std::make_shared<Node>();
+    std::vector<Vec3> hints;
+    if (extracted && proposal.build_direction) hints.push_back(*proposal.build_direction);
+    // A remainder often prints from its new cap, or the way the parent would have.
+    const double side = extracted ? proposal.extracted_side : -proposal.extracted_side;
+    hints.push_back(Vec3(proposal.plane.normal * side));
+    node->build_direction = printable_direction(mesh, hints, settings);
+    node->volume = signed_volume(mesh);
+    node->mesh = std::move(mesh);
+    node->parent = parent;
+    node->cut = proposal.plane;
+    node->cut_id = cut_id;
+    node->extracted_side = extracted ? proposal.extracted_side : 0;
+    node->sibling_count = static_cast<int>(count);
+    pieces.push_back(std::move(node));
+  };
+  for (std::size_t i = 0; i < extracted_side.size(); ++i) add(std::move(extracted_side[i]), i == chosen);
+  for (auto& m : other_side) add(std::move(m), false);
+  return pieces;
+}
+
+// A random plane through the middle half of the piece's bounding box.
+CutProposal random_plane(const Mesh& mesh, Rng& rng) {
+  std::normal_distribution<double> gauss;
+  std::uniform_real_distribution<double> middle(0.25, 0.75);
+  Vec3 n(gauss(rng), gauss(rng), gauss(rng));
+  if (n.norm() < 1e-12) n = Vec3::UnitZ();
+  const BoundingBox box = bounding_box(mesh);
+  const Vec3 t(middle(rng), middle(rng), middle(rng));
+  const Vec3 point = box.min + t.cwiseProduct(box.extent());
+  CutProposal proposal;
+  proposal.plane = Plane::through_point(n, point);
+  proposal.anchor = point;
+  return proposal;
+}
+
+// The primitives found in one piece, popped once each at one recursion level.
+struct Primitives {
+  std::vector<PlanarRegion> bases;
+  std::vector<Tip> tips;
+  std::vector<TJunction> junctions;
+  bool tips_detected = false;
+  bool junctions_detected = false;
+};
+
+class Search {
+ public:
+  Search(const SearchSettings& settings, Rng& rng, SearchMonitor& monitor)
+      : settings_(settings), rng_(rng), monitor_(monitor), budget_(settings.cut_budget),
+        max_depth_(settings.params.max_depth) {}
+
+  std::vector<NodePtr> run(const std::vector<NodePtr>& roots) {
+    if (std::all_of(roots.begin(), roots.end(), [](const NodePtr& n) { return n->printable(); })) return roots;
+    // One search ends when it backtracks out of depth 0; restart while nothing was found.
+    while (budget_ > 0 && best_.empty() && !monitor_.cancelled) recurse(roots, 0);
+    return best_;
+  }
+  int cuts() const { return cuts_; }
+
+ private:
+  void recurse(const std::vector<NodePtr>& parts, int depth) {
+    std::size_t index = parts.size();
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      if (!parts[i]->printable() && (index == parts.size() || parts[i]->volume > parts[index]->volume)) index = i;
+    }
+    if (index == parts.size()) return;
+    const NodePtr part = parts[index];
+    Primitives primitives;
+    primitives.bases = candidate_bases(part->mesh, settings_.ctx, rng_);
+    std::reverse(primitives.bases.begin(), primitives.bases.end());  // pop from the back, largest first
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    while (budget_ > 0 && depth < max_depth_ && !monitor_.cancelled) {
+      const CutProposal proposal = propose(*part, primitives);
+      --budget_;
+      ++cuts_;
+      monitor_.cuts.fetch_add(1, std::memory_order_relaxed);
+      std::vector<NodePtr> pieces = apply_cut(part, proposal, next_cut_id_++, settings_);
+      if (!pieces.empty()) {
+        std::vector<NodePtr> next;
+        next.reserve(parts.size() + pieces.size());
+        for (std::size_t i = 0; i < parts.size(); ++i) {
+          if (i != index) next.push_back(parts[i]);
+        }
+        next.insert(next.end(), pieces.begin(), pieces.end());
+        if (std::all_of(next.begin(), next.end(), [](const NodePtr& n) { return n->printable(); })) {
+          if (best_.empty() || next.size() < best_.size()) {
+            best_ = next;
+            max_depth_ = depth;
+            publish_best(static_cast<int>(next.size()));
+          }
+        } else {
+          recurse(next, depth + 1);
+        }
+      }
+      if (uniform(rng_) > settings_.params.p_call * std::pow(settings_.params.q, depth)) break;
+    }
+  }
+
+  // Picks a procedure by the Table 1 probabilities; a procedure with nothing left to offer (or no
+  // result) falls back to a random plane.
+  CutProposal propose(const Node& part, Primitives& primitives) {
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    const SearchParameters& p = settings_.params;
+    const double r = uniform(rng_);
+    std::optional<CutProposal> proposal;
+    if (r < p.p_base) {
+      while (!proposal && !primitives.bases.empty()) {
+        const PlanarRegion base = std::move(primitives.bases.back());
+        primitives.bases.pop_back();
+        proposal = extract_base(part.mesh, base, settings_.ctx);
+      }
+    } else if (r < p.p_base + p.p_tip) {
+      if (!primitives.tips_detected) {
+        primitives.tips = detect_tips(part.mesh, settings_.ctx);
+        std::shuffle(primitives.tips.begin(), primitives.tips.end(), rng_);
+        primitives.tips_detected = true;
+      }
+      while (!proposal && !primitives.tips.empty()) {
+        const Tip tip = primitives.tips.back();
+        primitives.tips.pop_back();
+        proposal = extract_tip(part.mesh, tip, settings_.ctx, rng_);
+      }
+    } else if (r < p.p_base + p.p_tip + p.p_t_junction) {
+      if (!primitives.junctions_detected) {
+        primitives.junctions = detect_t_junctions(part.mesh, settings_.ctx);
+        std::shuffle(primitives.junctions.begin(), primitives.junctions.end(), rng_);
+        primitives.junctions_detected = true;
+      }
+      while (!proposal && !primitives.junctions.empty()) {
+        const TJunction junction = primitives.junctions.back();
+        primitives.junctions.pop_back();
+        proposal = split_t_junction(part.mesh, junction, settings_.ctx, rng_);
+      }
+    }
+    return proposal ? *proposal : random_plane(part.mesh, rng_);
+  }
+
+  void publish_best(int parts) {
+    int current = monitor_.best_parts.load();
+    while ((current == 0 || parts < current) && !monitor_.best_parts.compare_exchange_weak(current, parts)) {
+    }
+  }
+
+  const SearchSettings& settings_;
+  Rng& rng_;
+  SearchMonitor& monitor_;
+  int budget_;
+  int max_depth_;
+  int cuts_ = 0;
+  int next_cut_id_ = 0;
+  std::vector<NodePtr> best_;
+};
+
+// Leaves grouped by the cut that made them, in order of first appearance.
+std::vector<std::vector<std::size_t>> sibling_groups(const std::vector<NodePtr>& leaves) {
+  std::vector<std::vector<std::size_t>> groups;
+  std::map<std::pair<const Node*, int>, std::size_t> group_of;
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    if (!leaves[i]->parent) continue;
+    const auto key = std::make_pair(leaves[i]->parent.get(), leaves[i]->cut_id);
+    auto [it, inserted] = group_of.try_emplace(key, groups.size());
+    if (inserted) groups.emplace_back();
+    groups[it->second].push_back(i);
+  }
+  return groups;
+}
+
+// Replaces the leaves at `members` by `replacement`, keeping the others in order.
+std::vector<NodePtr> replace(const std::vector<NodePtr>& leaves, const std::vector<std::size_t>& members,
+                             const std::vector<NodePtr>& replacement) {
+  std::vector<NodePtr> out;
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    if (std::find(members.begin(), members.end(), i) == members.end()) out.push_back(leaves[i]);
+  }
+  out.insert(out.end(), replacement.begin(), replacement.end());
+  return out;
+}
+
+// One merge: the first complete sibling group whose parent prints from one of its members' directions.
+bool merge_once(std::vector<NodePtr>& leaves, const SearchSettings& settings) {
+  for (const auto& group : sibling_groups(leaves)) {
+    const NodePtr& parent = leaves[group.front()]->parent;
+    if (static_cast<int>(group.size()) != leaves[group.front()]->sibling_count) continue;
+    for (std::size_t i : group) {
+      const Vec3 d = *leaves[i]->build_direction;
+      if (printable_from(parent->mesh, d, settings)) {
+        auto merged = std::make_shared<Node>(*parent);
+        merged->build_direction = d;
+        leaves = replace(leaves, group, {merged});
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+// One retraction: the first extracted leaf whose cut, moved `retraction` into it, still leaves
+// every sibling printable (with the same number of pieces).
+bool retract_once(std::vector<NodePtr>& leaves, const SearchSettings& settings, double retraction,
+                  std::vector<std::pair<const Node*, int>>& done, int& cuts_done) {
+  for (const auto& group : sibling_groups(leaves)) {
+    const NodePtr& first = leaves[group.front()];
+    const auto key = std::make_pair(first->parent.get(), first->cut_id);
+    if (static_cast<int>(group.size()) != first->sibling_count) continue;
+    if (std::find(done.begin(), done.end(), key) != done.end()) continue;
+    done.push_back(key);
+    const auto extracted = std::find_if(group.begin(), group.end(),
+                                        [&](std::size_t i) { return leaves[i]->extracted_side != 0; });
+    if (extracted == group.end()) continue;
+    const Node& piece = *leaves[*extracted];
+    CutProposal moved;
+    moved.plane = piece.cut;
+    moved.plane.offset += piece.extracted_side * retraction;
+    moved.extracted_side = piece.extracted_side;
+    moved.build_direction = piece.build_direction;
+    const BoundingBox box = bounding_box(piece.mesh);
+    moved.anchor = 0.5 * (box.min + box.max);
+    ++cuts_done;
+    std::vector<NodePtr> pieces = apply_cut(piece.parent, moved, piece.cut_id, settings);
+    if (pieces.size() != group.size()) continue;
+    if (!std::all_of(pieces.begin(), pieces.end(), [](const NodePtr& n) { return n->printable(); })) continue;
+    leaves = replace(leaves, group, pieces);
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings) {
+  auto node = std::make_shared<Node>();
+  std::vector<Vec3> hints;
+  if (hint) hints.push_back(*hint);
+  node->build_direction = printable_direction(mesh, hints, settings);
+  node->volume = signed_volume(mesh);
+  node->mesh = std::move(mesh);
+  return node;
+}
+
+std::vector<NodePtr> run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
+                                SearchMonitor& monitor, int& cuts_done) {
+  Search search(settings, rng, monitor);
+  std::vector<NodePtr> best = search.run(roots);
+  cuts_done += search.cuts();
+  return best;
+}
+
+std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
+                                  int& cuts_done) {
+  while (merge_once(leaves, settings)) {
+  }
+  std::vector<std::pair<const Node*, int>> done;
+  while (retract_once(leaves, settings, retraction, done, cuts_done)) {
+  }
+  return leaves;
+}
+
+}  // namespace splitprint::core::partition
