@@ -15,6 +15,7 @@ class CommandFailed : public std::runtime_error {
   int exit_code;
 };
 
+void add_analyze_command(CLI::App& app);
 void add_sim_command(CLI::App& app);
 void add_cut_command(CLI::App& app);
 void add_partition_command(CLI::App& app);

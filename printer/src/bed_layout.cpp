@@ -211,12 +211,11 @@ Result<BedLayout> layout_parts(const std::vector<Footprint>& parts, const Layout
     std::optional<std::tuple<std::size_t, Rect, Pose>> chosen;
     for (std::size_t plate = 0; plate <= plates.size() && !chosen; ++plate) {
       if (plate == plates.size()) plates.emplace_back(bin_w, bin_h);
-      double best_score = 1e300;
+      // The tightest pose that fits anywhere here: a looser one would waste the plate's area.
       for (const Pose& pose : poses[index]) {
-        const auto spot = plates[plate].best_spot(pose.w + options.gap, pose.h + options.gap);
-        if (spot && spot->second < best_score) {
-          best_score = spot->second;
+        if (const auto spot = plates[plate].best_spot(pose.w + options.gap, pose.h + options.gap)) {
           chosen = {plate, spot->first, pose};
+          break;
         }
       }
     }
