@@ -7,3 +7,6 @@ target_compile_definitions(bench_partition_procedures PRIVATE SPLITPRINT_SHARED_
 add_executable(bench_plane_cut bench_plane_cut.cpp)
 target_link_libraries(bench_plane_cut PRIVATE splitprint::core benchmark::benchmark splitprint_warnings)
 target_compile_definitions(bench_plane_cut PRIVATE SPLITPRINT_SHARED_DIR="${SPLITPRINT_SHARED_DIR}")
+add_executable(bench_printability bench_printability.cpp)
+target_link_libraries(bench_printability PRIVATE splitprint::core benchmark::benchmark splitprint_warnings)
+target_compile_definitions(bench_printability PRIVATE SPLITPRINT_SHARED_DIR="${SPLITPRINT_SHARED_DIR}")

@@ -19,5 +19,6 @@ void add_analyze_command(CLI::App& app);
 void add_sim_command(CLI::App& app);
 void add_cut_command(CLI::App& app);
 void add_partition_command(CLI::App& app);
+void add_check_command(CLI::App& app);
 
 }  // namespace splitprint::cli

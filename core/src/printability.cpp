@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -29,31 +30,32 @@ constexpr double kOverhangScore = 1.0;
 constexpr double kUnsupportedScore = 100.0;
 
 struct FaceScratch {
-  double down = 0.0;        // doubled-area normal · d
-  double area2 = 0.0;       // doubled area
-  bool exempt = true;       // on the bed or inside the exempt band: not judged
-  bool overhang = false;    // beyond θcrit
-  bool at_minimum = false;  // beside an unsupported edge
+  int corner[3] = {0, 0, 0};
+  bool exempt = true;     // deleted, on the bed or inside the exempt band: not judged
+  bool overhang = false;  // beyond θcrit
+  double down = 0.0;      // doubled-area normal · d
+  double area2 = 0.0;     // doubled area
 };
 
-struct VertexScratch {
-  double height = 0.0;
-  double down = 0.0;    // Σ doubled-area normal · d over the incident faces
-  double around = 0.0;  // Σ doubled area over the incident faces
-  bool has_lower_neighbour = false;
-  bool unsupported = false;
-  bool reported = false;  // unsupported and touched by a judged face
+// One byte per vertex, so that the passes' random reads of it stay in cache. Heights are
+// recomputed from the points rather than stored, for the same reason.
+enum VertexMark : std::uint8_t {
+  kHasLowerNeighbour = 1,
+  kMayHang = 2,      // off the bed with no lower neighbour: a local minimum, perhaps unsupported
+  kUnsupported = 4,  // an SF violation
+  kReported = 8,     // unsupported and touched by a judged face
 };
 
-struct Corners {
-  int v[3];
+// Per-thread working memory, reused between calls: the search calls this thousands of times, and
+// fresh megabyte-sized buffers would cost more in page faults than the check itself. It holds no
+// results from one call to the next; every entry used is rewritten first.
+struct Scratch {
+  std::vector<FaceScratch> face;
+  std::vector<std::uint8_t> mark;
 };
 
-Corners face_corners(const Mesh& mesh, Mesh::FaceHandle f) {
-  const auto h = mesh.halfedge_handle(f);
-  const auto h1 = mesh.next_halfedge_handle(h);
-  return {{mesh.from_vertex_handle(h).idx(), mesh.to_vertex_handle(h).idx(),
-           mesh.to_vertex_handle(h1).idx()}};
+bool holds_material_above(double down, double around) {
+  return around > 0.0 && down < -kDownSlack * around;
 }
 
 }  // namespace
@@ -66,47 +68,54 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   const Vec3& d = bed.normal;
   const auto nv = mesh.n_vertices();
   const auto nf = mesh.n_faces();
+  const Vec3* const points = mesh.points();
+  auto height = [&](int v) { return d.dot(points[v]) - bed.offset; };
   PrintabilityReport report;
+  thread_local Scratch scratch;
+  scratch.face.resize(nf);
+  scratch.mark.assign(nv, 0);
+  FaceScratch* const face = scratch.face.data();
+  std::uint8_t* const mark = scratch.mark.data();
 
-  // Heights above the bed and the model size the tolerances are relative to.
-  std::vector<VertexScratch> vertex(nv);
+  // The model size the tolerances are relative to.
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 hi = -lo;
   for (std::size_t i = 0; i < nv; ++i) {
-    const Mesh::VertexHandle v(static_cast<int>(i));
-    if (mesh.status(v).deleted()) continue;
-    const Vec3& p = mesh.point(v);
-    vertex[i].height = d.dot(p) - bed.offset;
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
+    if (mesh.status(Mesh::VertexHandle(static_cast<int>(i))).deleted()) continue;
+    lo = lo.cwiseMin(points[i]);
+    hi = hi.cwiseMax(points[i]);
   }
-  const double diagonal = nv > 0 && lo.x() <= hi.x() ? (hi - lo).norm() : 0.0;
+  const double diagonal = lo.x() <= hi.x() ? (hi - lo).norm() : 0.0;
   const double tol = kHeightTolerance * diagonal;
   const double degenerate_area2 = kDegenerateArea2 * diagonal * diagonal;
   const double exempt_height = std::max(tol, tolerance.bed_exempt_height);
   const double cos_limit = std::cos(theta_crit_deg * std::numbers::pi / 180.0) - kCosineSlack;
   auto in_exempt_band = [&](double h) { return h >= -tol && h <= exempt_height; };
 
-  // Faces: CPA, and the area-weighted normals around each vertex.
-  std::vector<FaceScratch> face(nf);
+  // Faces: CPA, and which vertices have a lower neighbour (every edge is a side of some face).
   double min_cosine = 1.0;
   bool any_checked = false;
   for (std::size_t i = 0; i < nf; ++i) {
+    FaceScratch& fs = face[i];
+    fs = FaceScratch{};
     const Mesh::FaceHandle f(static_cast<int>(i));
     if (mesh.status(f).deleted()) continue;
-    const Corners c = face_corners(mesh, f);
-    const Vec3& p0 = mesh.point(Mesh::VertexHandle(c.v[0]));
-    const Vec3 n = (mesh.point(Mesh::VertexHandle(c.v[1])) - p0)
-                       .cross(mesh.point(Mesh::VertexHandle(c.v[2])) - p0);
-    FaceScratch& fs = face[i];
+    // prev and next both hang off h0: two dependent memory loads instead of three.
+    const auto h0 = mesh.halfedge_handle(f);
+    fs.corner[0] = mesh.to_vertex_handle(mesh.prev_halfedge_handle(h0)).idx();
+    fs.corner[1] = mesh.to_vertex_handle(h0).idx();
+    fs.corner[2] = mesh.to_vertex_handle(mesh.next_halfedge_handle(h0)).idx();
+    const Vec3& p0 = points[fs.corner[0]];
+    const Vec3 n = (points[fs.corner[1]] - p0).cross(points[fs.corner[2]] - p0);
     fs.area2 = n.norm();
     fs.down = n.dot(d);
+    const double h[3] = {height(fs.corner[0]), height(fs.corner[1]), height(fs.corner[2])};
     bool all_exempt = true;  // every face lying on the bed is also in the band
-    for (int k : c.v) {
-      VertexScratch& vs = vertex[k];
-      vs.down += fs.down;
-      vs.around += fs.area2;
-      all_exempt = all_exempt && in_exempt_band(vs.height);
+    for (int k = 0; k < 3; ++k) {
+      const int next = (k + 1) % 3;
+      if (h[next] < h[k] - tol) mark[fs.corner[k]] |= kHasLowerNeighbour;
+      if (h[k] < h[next] - tol) mark[fs.corner[next]] |= kHasLowerNeighbour;
+      all_exempt = all_exempt && in_exempt_band(h[k]);
     }
     fs.exempt = all_exempt;
     if (fs.exempt || fs.area2 <= degenerate_area2) continue;
@@ -123,74 +132,63 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     report.worst_angle_deg = std::acos(std::clamp(min_cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi;
   }
 
-  // SF: which vertices have a neighbour lower than themselves.
-  const auto ne = mesh.n_edges();
-  for (std::size_t i = 0; i < ne; ++i) {
-    const Mesh::EdgeHandle e(static_cast<int>(i));
-    if (mesh.status(e).deleted()) continue;
-    const auto h = mesh.halfedge_handle(e, 0);
-    VertexScratch& a = vertex[mesh.from_vertex_handle(h).idx()];
-    VertexScratch& b = vertex[mesh.to_vertex_handle(h).idx()];
-    if (b.height < a.height - tol) a.has_lower_neighbour = true;
-    if (a.height < b.height - tol) b.has_lower_neighbour = true;
-  }
-  auto holds_material_above = [](double down, double around) {
-    return around > 0.0 && down < -kDownSlack * around;
-  };
-  // Unsupported: below the bed, or off it with no lower neighbour and material above.
-  for (auto& vs : vertex) {
-    vs.unsupported = vs.around > 0.0 &&
-                     (vs.height < -tol || (vs.height > tol && !vs.has_lower_neighbour &&
-                                           holds_material_above(vs.down, vs.around)));
-  }
-
-  // SF for edges: horizontal, off the bed, no lower neighbour at either end, material above.
-  for (std::size_t i = 0; i < ne; ++i) {
-    const Mesh::EdgeHandle e(static_cast<int>(i));
-    if (mesh.status(e).deleted()) continue;
-    const auto h = mesh.halfedge_handle(e, 0);
-    const VertexScratch& a = vertex[mesh.from_vertex_handle(h).idx()];
-    const VertexScratch& b = vertex[mesh.to_vertex_handle(h).idx()];
-    if (std::abs(a.height - b.height) > tol || a.height <= tol || b.height <= tol ||
-        a.has_lower_neighbour || b.has_lower_neighbour) {
-      continue;
-    }
-    double down = 0.0;
-    double around = 0.0;
-    bool judged = false;
-    FaceScratch* sides[2] = {nullptr, nullptr};
-    for (int s = 0; s < 2; ++s) {
-      const auto f = mesh.face_handle(mesh.halfedge_handle(e, s));
-      if (!f.is_valid()) continue;
-      sides[s] = &face[f.idx()];
-      down += sides[s]->down;
-      around += sides[s]->area2;
-      judged = judged || !sides[s]->exempt;
-    }
-    if (!judged || !holds_material_above(down, around)) continue;
-    report.unsupported_edges.push_back(e);
-    for (FaceScratch* fs : sides) {
-      if (fs != nullptr) fs->at_minimum = true;
+  // SF for vertices: below the bed, or off it with no lower neighbour and material above (the
+  // area-weighted normal of its faces points down). Local minima are few, so their faces are
+  // gathered only for them.
+  for (std::size_t i = 0; i < nv; ++i) {
+    const Mesh::VertexHandle v(static_cast<int>(i));
+    if (mesh.status(v).deleted() || mesh.is_isolated(v)) continue;
+    const double h = height(v.idx());
+    if (h < -tol) {
+      mark[i] |= kUnsupported;
+    } else if (h > tol && !(mark[i] & kHasLowerNeighbour)) {
+      mark[i] |= kMayHang;
+      double down = 0.0;
+      double around = 0.0;
+      for (auto out : mesh.voh_range(v)) {
+        const auto f = mesh.face_handle(out);
+        if (!f.is_valid()) continue;
+        down += face[f.idx()].down;
+        around += face[f.idx()].area2;
+      }
+      if (holds_material_above(down, around)) mark[i] |= kUnsupported;
     }
   }
 
-  // Weighted violation area, as the authors score it: per judged face the worse of 1 (beyond θcrit)
-  // and 100 (at an unsupported minimum). A vertex is reported when a judged face touches it.
+  // Per judged face: the unsupported edges among its sides (each reported by one of its two faces),
+  // and its score as the authors weigh it, the worse of 1 (beyond θcrit) and 100 (at an unsupported
+  // minimum). A vertex is reported when a judged face touches it.
   for (std::size_t i = 0; i < nf; ++i) {
-    const Mesh::FaceHandle f(static_cast<int>(i));
     const FaceScratch& fs = face[i];
-    if (fs.exempt || mesh.status(f).deleted()) continue;
-    const Corners c = face_corners(mesh, f);
-    bool at_unsupported_vertex = false;
-    for (int k : c.v) {
-      if (vertex[k].unsupported) at_unsupported_vertex = vertex[k].reported = true;
+    if (fs.exempt) continue;
+    bool at_minimum = false;
+    for (int k = 0; k < 3; ++k) {
+      const int a = fs.corner[k];
+      const int b = fs.corner[(k + 1) % 3];
+      if (mark[a] & kUnsupported) {
+        mark[a] |= kReported;
+        at_minimum = true;
+      }
+      // SF for edges: horizontal, off the bed, no lower neighbour at either end, material above.
+      if (!(mark[a] & mark[b] & kMayHang) || std::abs(height(a) - height(b)) > tol) continue;
+      // The face's halfedge runs from corner 0 to corner 1; corner k's side is k steps on.
+      auto h = mesh.halfedge_handle(Mesh::FaceHandle(static_cast<int>(i)));
+      for (int step = 0; step < k; ++step) h = mesh.next_halfedge_handle(h);
+      const auto twin = mesh.opposite_face_handle(h);
+      const FaceScratch* other = twin.is_valid() ? &face[twin.idx()] : nullptr;
+      const double down = fs.down + (other ? other->down : 0.0);
+      const double around = fs.area2 + (other ? other->area2 : 0.0);
+      if (!holds_material_above(down, around)) continue;
+      at_minimum = true;
+      if (other == nullptr || other->exempt || static_cast<int>(i) < twin.idx()) {
+        report.unsupported_edges.push_back(mesh.edge_handle(h));
+      }
     }
-    double score = fs.overhang ? kOverhangScore : kSupportedScore;
-    if (at_unsupported_vertex || fs.at_minimum) score = kUnsupportedScore;
+    const double score = at_minimum ? kUnsupportedScore : fs.overhang ? kOverhangScore : kSupportedScore;
     report.weighted_violation_area += score * 0.5 * fs.area2;
   }
   for (std::size_t i = 0; i < nv; ++i) {
-    if (vertex[i].reported) report.unsupported_vertices.emplace_back(static_cast<int>(i));
+    if (mark[i] & kReported) report.unsupported_vertices.emplace_back(static_cast<int>(i));
   }
 
   if (tolerance.allowed_weighted_area > 0.0) {

@@ -287,6 +287,9 @@ TEST(Printability, VerticesBelowTheBedAreUnsupported) {
   const auto r = core::check_printable(b, core::Plane{kUp, 0.5}, 135);
   EXPECT_FALSE(r.printable);
   EXPECT_EQ(r.unsupported_vertices.size(), 4u);
+  // All of them, not only the lowest.
+  const auto cone = test::downward_cone(1.0, 3.0, 16);
+  EXPECT_EQ(core::check_printable(cone, core::Plane{kUp, 3.5}, 135).unsupported_vertices.size(), 18u);
 }
 
 TEST(Printability, RejectsMeaninglessAngles) {

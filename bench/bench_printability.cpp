@@ -1,0 +1,82 @@
+// The printability check (the partition search's inner loop) on the largest shared models, each
+// scaled to 150 mm, with the build direction +z; and the build-direction search on two of them.
+// Run: bench_printability [--benchmark_filter=...]; results are in docs/BENCHMARKS.md.
+
+#include <splitprint/core/orientation.hpp>
+#include <splitprint/core/printability.hpp>
+#include <splitprint/core/validate.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+namespace {
+
+using namespace splitprint;
+
+const core::Mesh& model(const std::string& relative) {
+  static std::map<std::string, core::Mesh> cache;
+  auto it = cache.find(relative);
+  if (it == cache.end()) {
+    core::Mesh mesh = core::load_mesh(std::filesystem::path(SPLITPRINT_SHARED_DIR) / "models" / relative).mesh;
+    core::scale_uniform(mesh, 150.0 / core::bounding_box(mesh).longest_side());
+    it = cache.emplace(relative, std::move(mesh)).first;
+  }
+  return it->second;
+}
+
+void check_printable(benchmark::State& state, const std::string& relative, bool paper) {
+  const core::Mesh& mesh = model(relative);
+  const core::Plane bed = core::bed_plane(mesh, core::Vec3::UnitZ());
+  const auto tolerance = paper ? core::PrintabilityTolerance::paper(150.0) : core::PrintabilityTolerance::strict();
+  for (auto _ : state) {
+    auto report = core::check_printable(mesh, bed, 150.0, tolerance);
+    benchmark::DoNotOptimize(report);
+  }
+  state.counters["faces"] = static_cast<double>(mesh.n_faces());
+  state.counters["faces/s"] =
+      benchmark::Counter(static_cast<double>(mesh.n_faces()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void find_build_direction(benchmark::State& state, const std::string& relative) {
+  const core::Mesh& mesh = model(relative);
+  int tried = 0;
+  for (auto _ : state) {
+    auto result = core::find_build_direction(mesh, 150.0);
+    tried = result.candidates_tried;
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["faces"] = static_cast<double>(mesh.n_faces());
+  state.counters["directions"] = tried;
+}
+
+const char* const kModels[] = {"train/blade.obj",       "train/brain.obj",    "train/bumpy_torus.obj",
+                               "train/pegaso.obj",      "paper/fertility.obj", "paper/hands.obj",
+                               "paper/homer.obj"};
+
+void register_benchmarks() {
+  for (const char* m : kModels) {
+    benchmark::RegisterBenchmark(("check_printable/strict/" + std::string(m)).c_str(), check_printable, m, false)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("check_printable/paper/" + std::string(m)).c_str(), check_printable, m, true)
+        ->Unit(benchmark::kMillisecond);
+  }
+  for (const char* m : {"paper/homer.obj", "paper/fertility.obj"}) {
+    benchmark::RegisterBenchmark(("find_build_direction/" + std::string(m)).c_str(), find_build_direction, m)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_benchmarks();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
