@@ -19,6 +19,8 @@ void add_analyze_command(CLI::App& app);
 void add_sim_command(CLI::App& app);
 void add_cut_command(CLI::App& app);
 void add_partition_command(CLI::App& app);
+void add_print_command(CLI::App& app);
+void add_ports_command(CLI::App& app);
 void add_check_command(CLI::App& app);
 
 }  // namespace splitprint::cli

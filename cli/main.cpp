@@ -9,6 +9,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "splitprint 0.1.0");
   // Subcommands register here.
+  splitprint::cli::add_print_command(app);
+  splitprint::cli::add_ports_command(app);
   splitprint::cli::add_analyze_command(app);
   splitprint::cli::add_partition_command(app);
   splitprint::cli::add_cut_command(app);

@@ -39,3 +39,7 @@ splitprint_test(test_profile printer/test_profile.cpp LIBS splitprint::printer n
 splitprint_test(test_bed_layout printer/test_bed_layout.cpp LIBS splitprint::printer)
 splitprint_test(test_toolpath printer/test_toolpath.cpp LIBS splitprint::printer)
 splitprint_test(test_slicer printer/test_slicer.cpp LIBS splitprint::printer)
+splitprint_test(test_link printer/test_link.cpp LIBS splitprint::printer)
+add_subdirectory(fuzz)
+splitprint_test(test_stream_e2e e2e/test_stream_e2e.cpp LIBS splitprint::printer)
+splitprint_test(test_stream_e2e_full e2e/test_stream_e2e_full.cpp SLOW LIBS splitprint::printer)

@@ -74,6 +74,7 @@ Error Link::write_line(std::int64_t number, const std::string& command) {
     auto deadline = now + options_.long_command_timeout;
     if (const auto parsed = parse_gcode_command(command); parsed && parsed->is('G', 4)) deadline += dwell_time(*parsed);
     long_deadline_ = std::max(long_deadline_, deadline);
+    oks_until_long_done_ = in_flight_;  // answers are in order: the long line's is the in_flight_-th
   }
   return {};
 }
@@ -104,6 +105,7 @@ Error Link::write_next() {
 void Link::handle_ok(const Response& response) {
   in_flight_ = std::max(0, in_flight_ - 1);
   stale_answers_ = std::max(0, stale_answers_ - 1);
+  if (oks_until_long_done_ > 0 && --oks_until_long_done_ == 0) long_deadline_ = {};
   last_answer_ = Clock::now();
   pokes_ = 0;
   if (!response.buffer_free) return;

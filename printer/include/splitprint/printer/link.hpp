@@ -133,7 +133,8 @@ class Link {
 
   Clock::time_point last_answer_{};
   Clock::time_point last_write_{};
-  Clock::time_point long_deadline_{};
+  Clock::time_point long_deadline_{};  // while a long command is unanswered
+  int oks_until_long_done_ = 0;
   int pokes_ = 0;
 };
 
