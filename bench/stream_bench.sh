@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Streaming benchmark: lines/second from `splitprint print` to `splitprint sim` at 115200 baud with
+# a real G-code file, against the wire limit (bytes / 11520 per second), plain ok with --buffer 4,
+# ADVANCED_OK, 1% corrupted lines, and the same file through Debian's printcore.
+#   bench/stream_bench.sh [SPLITPRINT_BINARY] [GCODE_FILE] [LINES]
+# LINES cuts the file (default 6000) so that a run takes about a minute per row.
+set -euo pipefail
+bin=${1:-build/release/cli/splitprint}
+file=${2:-../shared/gcode/fandisk-40mm.gcode}
+lines=${3:-6000}
+work=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
+head -n "$lines" "$file" > "$work/job.gcode"
+# The wire carries what the host sends: stripped commands with N and checksum, and a newline.
+commands=$(grep -v '^\s*;' "$work/job.gcode" | sed 's/;.*//' | grep -c '[^[:space:]]' || true)
+
+start_sim() {  # start_sim NAME SIM-ARGS...
+  local name=$1; shift
+  "$bin" sim --link "$work/$name.tty" --baud 115200 --speed 1000 "$@" >"$work/$name.out" 2>/dev/null &
+  sim_pid=$!
+  for _ in $(seq 100); do [ -s "$work/$name.out" ] && break; sleep 0.05; done
+}
+stop_sim() { kill -INT "$sim_pid" 2>/dev/null || true; wait "$sim_pid" 2>/dev/null || true; }
+
+row() {  # row LABEL SECONDS WIRE_BYTES
+  awk -v label="$1" -v s="$2" -v bytes="$3" -v n="$commands" 'BEGIN {
+    wire = bytes / 11520; printf "| %-34s | %8.1f | %8.0f | %8.0f | %5.1f%% |\n", label, s, n / s, n / wire, 100 * wire / s }'
+}
+
+splitprint_run() {  # splitprint_run LABEL "SIM-ARGS" "PRINT-ARGS"
+  start_sim "$1" $2
+  local t0 t1 out
+  t0=$(date +%s.%N)
+  out=$("$bin" print "$work/job.gcode" --port "$work/$1.tty" --baud 115200 --quiet $3)
+  t1=$(date +%s.%N)
+  stop_sim
+  # Wire bytes of one clean pass: each command numbered and checksummed, newline-terminated.
+  local bytes
+  bytes=$(awk '{ sub(/;.*/, ""); gsub(/^[ \t]+|[ \t]+$/, ""); if (length($0)) { n++; b += length($0) + length("N" n " ") + 4 } }
+               END { print b }' "$work/job.gcode")
+  row "$1" "$(echo "$t1 - $t0" | bc)" "$bytes"
+  echo "    $out" >&2
+}
+
+echo "| run | seconds | lines/s | wire limit lines/s | of wire |"
+echo "|---|---|---|---|---|"
+splitprint_run "splitprint, plain ok, --buffer 4" "" "--buffer 4"
+splitprint_run "splitprint, ADVANCED_OK" "--advanced-ok" ""
+splitprint_run "splitprint, ADVANCED_OK, 1% corrupt" "--advanced-ok --faults corrupt=0.01" ""
+splitprint_run "splitprint, plain ok, 1% corrupt" "--faults corrupt=0.01" "--buffer 4"
+if command -v printcore >/dev/null; then
+  start_sim printcore ""
+  t0=$(date +%s.%N)
+  /usr/bin/python3 "$(command -v printcore)" -b 115200 -s "$work/printcore.tty" "$work/job.gcode" >/dev/null 2>&1 || true
+  t1=$(date +%s.%N)
+  stop_sim
+  bytes=$(awk '{ sub(/;.*/, ""); gsub(/^[ \t]+|[ \t]+$/, ""); if (length($0)) { n++; b += length($0) + length("N" n " ") + 4 } }
+               END { print b }' "$work/job.gcode")
+  row "printcore (printrun)" "$(echo "$t1 - $t0" | bc)" "$bytes"
+fi
