@@ -141,6 +141,7 @@ SimPrinter::SimPrinter(SimConfig config)
   config_.rx_buffer = std::max<std::size_t>(1, config_.rx_buffer);
   if (!(config_.speed > 0)) config_.speed = 1;
   reboot(SimTime{0});
+  boot_until_ = SimTime{0};  // powered on before the simulation starts: ready at once
 }
 
 SimTime SimPrinter::wall(double physical_seconds) const {
