@@ -45,3 +45,4 @@ splitprint_test(test_stream_e2e e2e/test_stream_e2e.cpp LIBS splitprint::printer
 splitprint_test(test_stream_e2e_full e2e/test_stream_e2e_full.cpp SLOW LIBS splitprint::printer)
 splitprint_test(test_sim_pty e2e/test_sim_pty.cpp LIBS splitprint::printer)
 splitprint_test(test_printcore_interop e2e/test_printcore_interop.cpp LIBS splitprint::printer)
+splitprint_test(test_partition_models core/test_partition_models.cpp SLOW)

@@ -1,0 +1,114 @@
+#!/usr/bin/python3
+"""Runs `splitprint partition` over the paper's models (scaled to 150 mm) and the CAD models, checks
+every output with ../shared/tools/verify-partition, and writes docs/RESULTS.md next to the paper's
+Table 2. The table is rewritten after every run, so an interrupted sweep still records what ran.
+
+usage: bench/partition_results.py [--cli PATH] [--models homer,knot,...] [--thetas 135,150,160]
+                                  [--seeds 1,2,3] [--modes strict,paper] [--cad] [--timeout S]
+"""
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.path.join(os.path.dirname(ROOT), "shared")
+BUDGET = {135: 3000, 150: 1000, 160: 1000}
+
+
+def paper_table():
+    """model -> {theta: (seconds, parts or None)} from TABLE2.md."""
+    table = {}
+    text = open(os.path.join(SHARED, "models", "paper", "TABLE2.md")).read()
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 6 or not cells[5].endswith(".obj"):
+            continue
+        row = {}
+        for theta, cell in zip((135, 150, 160), cells[2:5]):
+            m = re.match(r"(\d+):(\d+), (\d+)", cell)
+            row[theta] = (int(m[1]) * 60 + int(m[2]), int(m[3])) if m else (None, None)
+        table[cells[5][:-4]] = (cells[1], row)
+    return table
+
+
+def run_one(cli, model, theta, seed, mode, timeout):
+    out = tempfile.mkdtemp(prefix="partition-bench-")
+    target = os.path.join(out, "parts")
+    cmd = [cli, "partition", model, "--theta", str(theta), "--out", target, "--size", "150",
+           "--cuts", str(BUDGET.get(theta, 1000)), "--seed", str(seed), "--tolerance", mode]
+    start = time.monotonic()
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"parts": None, "seconds": timeout, "verify": "timeout"}
+    seconds = time.monotonic() - start
+    if proc.returncode != 0:
+        return {"parts": None, "seconds": seconds, "verify": "no result"}
+    spec = json.load(open(os.path.join(target, "partition.json")))
+    # preview.ply is the scaled input, which is what to_print maps from.
+    verify = [os.path.join(SHARED, "tools", "verify-partition"), os.path.join(target, "preview.ply"), target,
+              "--theta", str(theta)] + (["--paper-tolerance"] if mode == "paper" else [])
+    v = subprocess.run(verify, capture_output=True, text=True)
+    subprocess.run(["rm", "-rf", out])
+    return {"parts": len(spec["parts"]), "seconds": seconds, "verify": "OK" if v.returncode == 0 else "FAIL",
+            "verify_output": v.stdout.strip().splitlines()[-1:]}
+
+
+def write_results(path, rows, paper, command):
+    lines = ["# Partition results against the paper's Table 2", "",
+             "Produced by `" + command + "` (bench/partition_results.py). Models scaled to 150 mm longest side;",
+             "cut budget 3k at 135°, 1k at 150°/160°; `splitprint partition` default threads (both cores).",
+             "parts: min / median over the seeds run; seconds: median wall time of the whole command",
+             "(this machine's 2 cores are shared with other work, so times are pessimistic).",
+             "verify: ../shared/tools/verify-partition on every output (--paper-tolerance in paper mode).", "",
+             "| model | faces | θcrit | mode | seeds | parts min/median | seconds | verify | paper parts | paper seconds |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for (name, theta, mode), runs in rows.items():
+        faces, ptab = paper.get(name, ("-", {}))
+        psec, pparts = ptab.get(theta, (None, None))
+        found = [r["parts"] for r in runs if r["parts"] is not None]
+        parts = f"{min(found)} / {statistics.median(found):g}" if found else "none"
+        secs = statistics.median(r["seconds"] for r in runs)
+        verdicts = sorted(set(r["verify"] for r in runs))
+        lines.append(f"| {name} | {faces} | {theta} | {mode} | {len(runs)} | {parts} | {secs:.1f} | "
+                     f"{', '.join(verdicts)} | {pparts if pparts else 'none' if paper.get(name) else '-'} | "
+                     f"{psec if psec is not None else '-'} |")
+    open(path, "w").write("\n".join(lines) + "\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--cli", default=os.path.join(ROOT, "build", "cli", "splitprint"))
+    ap.add_argument("--models", help="comma-separated names from ../shared/models/paper (default: all)")
+    ap.add_argument("--thetas", default="135,150,160")
+    ap.add_argument("--seeds", default="1,2,3")
+    ap.add_argument("--modes", default="strict,paper")
+    ap.add_argument("--cad", action="store_true", help="also the models in ../shared/models/cad (at 150°)")
+    ap.add_argument("--timeout", type=float, default=900)
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "RESULTS.md"))
+    a = ap.parse_args()
+    paper = paper_table()
+    names = a.models.split(",") if a.models else sorted(paper)
+    jobs = [(os.path.join(SHARED, "models", "paper", n + ".obj"), n, int(t)) for t in a.thetas.split(",") for n in names]
+    if a.cad:
+        cad = os.path.join(SHARED, "models", "cad")
+        jobs += [(os.path.join(cad, f), os.path.splitext(f)[0], 150) for f in sorted(os.listdir(cad))]
+    rows = {}
+    command = "bench/partition_results.py " + " ".join(sys.argv[1:])
+    for path, name, theta in jobs:
+        for mode in a.modes.split(","):
+            for seed in a.seeds.split(","):
+                r = run_one(a.cli, path, theta, int(seed), mode, a.timeout)
+                print(f"{name} {theta} {mode} seed {seed}: {r}", flush=True)
+                rows.setdefault((name, theta, mode), []).append(r)
+                write_results(a.out, rows, paper, command)
+
+
+if __name__ == "__main__":
+    main()

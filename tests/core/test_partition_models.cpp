@@ -1,0 +1,64 @@
+// The partition end to end on a few shared models, small budgets: our own checks of every part and
+// the independent ../shared/tools/verify-partition on the written folder.
+
+#include "paths.hpp"
+
+#include <splitprint/core/mesh_io.hpp>
+#include <splitprint/core/partition.hpp>
+#include <splitprint/core/printability.hpp>
+#include <splitprint/core/validate.hpp>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace splitprint::core {
+namespace {
+
+struct ModelCase {
+  const char* file;
+  double theta;
+  int cuts;
+};
+
+class PartitionModels : public ::testing::TestWithParam<ModelCase> {};
+
+TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
+  const ModelCase& c = GetParam();
+  const auto path = test::shared_path(std::string("models/") + c.file);
+  test::TempDir dir;
+  const auto out = dir.path() / "parts";
+  std::string output;
+  const std::string command = test::cli_path().string() + " partition " + path.string() + " --theta " +
+                              std::to_string(c.theta) + " --size 150 --cuts " + std::to_string(c.cuts) +
+                              " --seed 1 --out " + out.string();
+  ASSERT_EQ(test::run_command(command, &output), 0) << output;
+
+  // Our own properties, on the parts as written.
+  Mesh input = load_mesh(out / "preview.ply").mesh;
+  double total = 0.0;
+  for (int i = 0;; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "part-%03d.stl", i);
+    if (!std::filesystem::exists(out / name)) break;
+    const LoadedMesh part = load_mesh(out / name);
+    EXPECT_TRUE(part.report.ok()) << name;
+    EXPECT_NEAR(bounding_box(part.mesh).min.z(), 0.0, 1e-4) << name;
+    EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta).printable) << name;
+    EXPECT_TRUE(fits_build_volume(part.mesh, BuildVolume{})) << name;
+    total += signed_volume(part.mesh);
+  }
+  EXPECT_NEAR(total, signed_volume(input), 2e-3 * signed_volume(input));
+
+  // The independent checker (preview.ply is the scaled input the matrices map from).
+  const std::string verify = test::shared_path("tools/verify-partition").string() + " " + (out / "preview.ply").string() +
+                             " " + out.string() + " --theta " + std::to_string(c.theta);
+  EXPECT_EQ(test::run_command(verify, &output), 0) << output;
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, PartitionModels,
+                         ::testing::Values(ModelCase{"paper/homer.obj", 150, 200}, ModelCase{"cad/bracket.stl", 150, 200},
+                                           ModelCase{"paper/octopus.obj", 150, 300}));
+
+}  // namespace
+}  // namespace splitprint::core
