@@ -28,6 +28,7 @@ splitprint_test(test_gcode_line printer/test_gcode_line.cpp LIBS splitprint::pri
 splitprint_test(test_partition core/test_partition.cpp)
 splitprint_test(test_tips_tjunctions core/test_tips_tjunctions.cpp)
 splitprint_test(test_printability core/test_printability.cpp)
+splitprint_test(test_orientation core/test_orientation.cpp)
 splitprint_test(test_cmd_check cli/test_cmd_check.cpp LIBS nlohmann_json::nlohmann_json)
 splitprint_test(test_plane_cut core/test_plane_cut.cpp)
 splitprint_test(test_mesh_io core/test_mesh_io.cpp)
