@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <regex>
 #include <sstream>
 
 namespace splitprint::printer {
@@ -203,9 +202,8 @@ TEST(SimPrinter, TemperatureReportFormat) {
   Harness h(instant_wire());
   h.send("M105");
   h.run(10ms);
-  const std::regex report(R"(ok T:22\.00 /0\.00 B:22\.00 /0\.00 @:0 B@:0)");
   ASSERT_EQ(h.lines().size(), 1u) << h.output;
-  EXPECT_TRUE(std::regex_match(h.lines()[0], report)) << h.output;
+  EXPECT_EQ(h.lines()[0], "ok T:22.00 /0.00 B:22.00 /0.00 @:0 B@:0");
 }
 
 TEST(SimPrinter, AutoreportTemperatures) {
