@@ -205,7 +205,7 @@ TEST(Partition, IsDeterministicForASeedAndThreadCount) {
 }
 
 TEST(Partition, CutsAPartTooLargeForTheBed) {
-  const Mesh bar = box(300, 20, 20);
+  const Mesh bar = box(400, 20, 20);  // longer than the build volume's diagonal (387 mm)
   PartitionOptions options;
   options.theta_crit_deg = 150;
   options.cut_budget = 200;
