@@ -20,7 +20,8 @@ void run_ports() {
   std::printf("%-24s %-10s %-10s %s\n", "PORT", "VID:PID", "TRANSPORT", "DESCRIPTION");
   for (const auto& p : ports) {
     char ids[24] = "-";
-    if (p.usb_vendor >= 0 && p.usb_product >= 0) std::snprintf(ids, sizeof ids, "%04x:%04x", p.usb_vendor, p.usb_product);
+    if (p.usb_vendor >= 0 && p.usb_product >= 0) std::snprintf(ids, sizeof ids, "%04x:%04x", static_cast<unsigned>(p.usb_vendor & 0xffff),
+                    static_cast<unsigned>(p.usb_product & 0xffff));
     std::printf("%-24s %-10s %-10s %s\n", p.name.c_str(), ids, p.transport.c_str(), p.description.c_str());
   }
 }

@@ -85,7 +85,8 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     lo = lo.cwiseMin(points[i]);
     hi = hi.cwiseMax(points[i]);
   }
-  const double diagonal = lo.x() <= hi.x() ? (hi - lo).norm() : 0.0;
+  const double diagonal =
+      tolerance.length_scale > 0.0 ? tolerance.length_scale : lo.x() <= hi.x() ? (hi - lo).norm() : 0.0;
   const double tol = kHeightTolerance * diagonal;
   const double degenerate_area2 = kDegenerateArea2 * diagonal * diagonal;
   const double exempt_height = std::max(tol, tolerance.bed_exempt_height);

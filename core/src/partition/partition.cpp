@@ -177,6 +177,8 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   base_settings.ctx.model_size = size;
   base_settings.ctx.tolerance =
       options.paper_tolerance ? PrintabilityTolerance::paper(size) : PrintabilityTolerance::strict();
+  // Parts are judged with the whole model's numerical tolerances, as verify-partition judges them.
+  base_settings.ctx.tolerance.length_scale = bounding_box(mesh).diagonal();
   base_settings.params = table1_parameters(theta, budget);
   base_settings.bed = options.bed;
 

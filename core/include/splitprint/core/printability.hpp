@@ -15,9 +15,13 @@ namespace splitprint::core {
 struct PrintabilityTolerance {
   double bed_exempt_height = 0.0;      // faces entirely this close to the bed are not checked
   double allowed_weighted_area = 0.0;  // printable while weighted violation area stays below this
+  // When positive, the numerical tolerances are relative to this length (the whole model's bounding
+  // box diagonal) instead of the part's own, so every part of one model is judged alike, as the
+  // independent checker does.
+  double length_scale = 0.0;
   static PrintabilityTolerance strict() { return {}; }
   static PrintabilityTolerance paper(double longest_side) {
-    return {0.01 * longest_side, 0.001 * longest_side * longest_side};
+    return {0.01 * longest_side, 0.001 * longest_side * longest_side, 0.0};
   }
 };
 
