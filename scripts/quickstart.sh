@@ -1,21 +1,37 @@
 #!/usr/bin/env bash
-# The main job on the bundled example: install, build, then check -> partition -> verify ->
-# slice -> stream to the simulated printer. Outputs land in out/.
+# The main job on the bundled example: install, build, check the model, partition it support-free,
+# verify the partition independently, then stream G-code to the simulated printer over a pty.
+# Outputs land in out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo > /dev/null
 cmake --build build/release -j"$(nproc)" --target splitprint
 sp=build/release/cli/splitprint
+shared=${SPLITPRINT_SHARED_DIR:-../shared}
 model=examples/jack.obj
-out=out/jack
 theta=135
+mkdir -p out
 
-echo "== check: $model at θcrit $theta°"
-"$sp" check "$model" --theta "$theta" || echo "(not printable in one piece as it lies, as expected)"
+echo "== check $model at θcrit $theta°, searching for a build direction"
+if "$sp" check "$model" --theta "$theta" --orient; then
+  echo "(printable in one piece)"
+else
+  echo "(no build direction prints it in one piece: it needs partitioning)"
+fi
 
-echo "== partition"
-rm -rf "$out"
-"$sp" partition "$model" --theta "$theta" --out "$out" --seed 1
-/usr/bin/python3 ../shared/tools/verify-partition "$model" "$out" --theta "$theta" 2>/dev/null \
-  || /usr/bin/python3 "$(dirname "$0")/../../shared/tools/verify-partition" "$model" "$out" --theta "$theta"
+echo "== partition into out/jack"
+rm -rf out/jack
+"$sp" partition "$model" --theta "$theta" --out out/jack --seed 1 --threads 2
+
+echo "== independent check of the partition"
+/usr/bin/python3 "$shared/tools/verify-partition" "$model" out/jack --theta "$theta"
+
+echo "== stream G-code to the simulated printer (115200 baud, moves 1000x faster)"
+head -n 3000 "$shared/gcode/fandisk-40mm.gcode" > out/demo.gcode
+"$sp" sim --link out/printer.tty --baud 115200 --speed 1000 --log out/executed.log > out/sim.out &
+sim=$!
+trap 'kill $sim 2>/dev/null || true' EXIT
+for _ in $(seq 100); do [ -e out/printer.tty ] && break; sleep 0.1; done
+"$sp" print out/demo.gcode --port out/printer.tty --baud 115200
+echo "printed; the simulator's log of executed commands is out/executed.log"
