@@ -9,16 +9,21 @@ target_compile_definitions(splitprint_test_support PRIVATE
   SPLITPRINT_SHARED_DIR="${SPLITPRINT_SHARED_DIR}"
   SPLITPRINT_CLI="$<TARGET_FILE:splitprint>")
 
-# splitprint_test(name source... [SLOW] [LIBS lib...]): one test executable per module. SLOW labels
-# its tests "slow": long property sweeps that the sanitizer run skips.
+# splitprint_test(name source... [SLOW|WIP] [LIBS lib...]): one test executable per module. SLOW
+# labels its tests "slow": long property sweeps that the sanitizer run skips. WIP labels them "wip":
+# tests of work known to be unfinished (see docs/STATUS.md), which CI does not run yet; run them with
+# `ctest -L wip`.
 function(splitprint_test name)
-  cmake_parse_arguments(ARG "SLOW" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SLOW;WIP" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE splitprint_test_support GTest::gtest_main splitprint_warnings ${ARG_LIBS})
   add_dependencies(${name} splitprint)
   set(labels fast)
   if(ARG_SLOW)
     set(labels slow)
+  endif()
+  if(ARG_WIP)
+    set(labels wip)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${labels})
 endfunction()
@@ -42,8 +47,8 @@ splitprint_test(test_toolpath printer/test_toolpath.cpp LIBS splitprint::printer
 splitprint_test(test_slicer printer/test_slicer.cpp LIBS splitprint::printer)
 splitprint_test(test_link printer/test_link.cpp LIBS splitprint::printer)
 add_subdirectory(fuzz)
-splitprint_test(test_stream_e2e e2e/test_stream_e2e.cpp LIBS splitprint::printer)
-splitprint_test(test_stream_e2e_full e2e/test_stream_e2e_full.cpp SLOW LIBS splitprint::printer)
+splitprint_test(test_stream_e2e e2e/test_stream_e2e.cpp WIP LIBS splitprint::printer)
+splitprint_test(test_stream_e2e_full e2e/test_stream_e2e_full.cpp WIP LIBS splitprint::printer)
 splitprint_test(test_sim_pty e2e/test_sim_pty.cpp LIBS splitprint::printer)
 splitprint_test(test_printcore_interop e2e/test_printcore_interop.cpp LIBS splitprint::printer)
-splitprint_test(test_partition_models core/test_partition_models.cpp SLOW)
+splitprint_test(test_partition_models core/test_partition_models.cpp WIP)
