@@ -71,20 +71,7 @@ core::Mesh extruded_bitmap(const std::vector<std::string>& rows, double cell, do
 }
 
 core::Mesh downward_cone(double radius, double height, int segments) {
-  TriangleSoup soup;
-  soup.vertices.emplace_back(0.0, 0.0, 0.0);     // apex
-  soup.vertices.emplace_back(0.0, 0.0, height);  // base centre
-  for (int i = 0; i < segments; ++i) {
-    const double a = 2.0 * std::numbers::pi * i / segments;
-    soup.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), height);
-  }
-  for (int i = 0; i < segments; ++i) {
-    const int r0 = 2 + i;
-    const int r1 = 2 + (i + 1) % segments;
-    soup.triangles.push_back({0, r1, r0});
-    soup.triangles.push_back({1, r0, r1});
-  }
-  return core::mesh_from_soup(soup);
+  return bicone(radius, height, 0.0, segments);  // a bicone with no upper half
 }
 
 core::Mesh extruded_convex_profile(const std::vector<std::array<double, 2>>& xz, double depth) {
