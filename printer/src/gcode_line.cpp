@@ -128,8 +128,9 @@ std::uint8_t gcode_checksum(std::string_view text) {
 }
 
 std::string format_numbered_line(std::int64_t number, std::string_view command) {
-  std::string line = "N" + std::to_string(number) + " ";
-  line.append(command);
+  // Appended piece by piece: `"N" + std::to_string(...)` trips GCC 12's -Wrestrict at -O3.
+  std::string line(1, 'N');
+  line.append(std::to_string(number)).append(1, ' ').append(command);
   const unsigned checksum = gcode_checksum(line);
   line.append("*").append(std::to_string(checksum));
   return line;
@@ -165,7 +166,7 @@ Result<NumberedLine> parse_numbered_line(std::string_view line) {
 std::string GcodeCommand::code() const {
   std::string out(1, letter);
   out += std::to_string(number);
-  if (subcode) out += "." + std::to_string(*subcode);
+  if (subcode) out.append(1, '.').append(std::to_string(*subcode));
   return out;
 }
 
@@ -197,7 +198,7 @@ Result<GcodeCommand> parse_gcode_command(std::string_view command) {
     rest = trim(rest);
     if (rest.empty()) break;
     if (!is_letter(rest.front()))
-      return malformed(command, "'" + std::string(1, rest.front()) + "' where a parameter letter was expected");
+      return malformed(command, std::string(1, '\'').append(1, rest.front()).append("' where a parameter letter was expected"));
     GcodeWord word{upper(rest.front()), std::nullopt};
     rest.remove_prefix(1);
     const std::size_t number_length = scan_number(rest);

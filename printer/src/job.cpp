@@ -26,7 +26,7 @@ std::string number_text(double v) {
 
 // "X1.5" for the move back after a pause.
 std::string word(char letter, double v) {
-  return std::string(1, letter) + number_text(std::round(v * 1000) / 1000);
+  return std::string(1, letter).append(number_text(std::round(v * 1000) / 1000));  // not `+`: GCC 12 -Wrestrict
 }
 
 }  // namespace

@@ -43,7 +43,7 @@ Link::Link(Transport& transport, LinkOptions options) : transport_(transport), o
 
 void Link::send(std::string command, std::int64_t tag) { queue_.push_back({std::move(command), tag}); }
 
-bool Link::idle() const { return !has_next() && in_flight_ == 0 && stale_answers_ == 0; }
+bool Link::idle() const { return !has_next() && in_flight_.empty(); }
 
 std::optional<std::int64_t> Link::drop_queued() {
   std::optional<std::int64_t> smallest;
@@ -65,17 +65,16 @@ Error Link::write_line(std::int64_t number, const std::string& command) {
   }
   if (on_traffic) on_traffic(">", wire);
   const auto now = Clock::now();
-  if (in_flight_ == 0 && stale_answers_ == 0) last_answer_ = now;  // an answer is due from now on
-  ++in_flight_;
+  if (in_flight_.empty()) last_answer_ = now;  // an answer is due from now on
+  Clock::time_point long_deadline{};
+  if (is_long_command(command)) {
+    long_deadline = now + options_.long_command_timeout;
+    if (const auto parsed = parse_gcode_command(command); parsed && parsed->is('G', 4)) long_deadline += dwell_time(*parsed);
+  }
+  in_flight_.push_back({number, rewinds_, long_deadline});
   ++stats_.lines_written;
   last_written_ = number;
   last_write_ = now;
-  if (is_long_command(command)) {
-    auto deadline = now + options_.long_command_timeout;
-    if (const auto parsed = parse_gcode_command(command); parsed && parsed->is('G', 4)) deadline += dwell_time(*parsed);
-    long_deadline_ = std::max(long_deadline_, deadline);
-    oks_until_long_done_ = in_flight_;  // answers are in order: the long line's is the in_flight_-th
-  }
   return {};
 }
 
@@ -102,29 +101,57 @@ Error Link::write_next() {
   return {};
 }
 
-void Link::handle_ok(const Response& response) {
-  in_flight_ = std::max(0, in_flight_ - 1);
-  stale_answers_ = std::max(0, stale_answers_ - 1);
-  if (oks_until_long_done_ > 0 && --oks_until_long_done_ == 0) long_deadline_ = {};
-  last_answer_ = Clock::now();
-  pokes_ = 0;
-  if (!response.buffer_free) return;
-  firmware_.advanced_ok = true;
-  max_buffer_free_ = std::max(max_buffer_free_, *response.buffer_free);
-  if (options_.receive_buffer == 0) firmware_.buffer_capacity = std::max(1, max_buffer_free_);
-  // ADVANCED_OK says which line arrived last and how many commands wait in the buffer: what can
-  // still be answered. Fewer than counted means an `ok` was lost; trust the firmware.
-  if (response.line && *response.line <= last_written_ && stale_answers_ == 0) {
-    const auto due = (last_written_ - *response.line) + (max_buffer_free_ - *response.buffer_free);
-    in_flight_ = static_cast<int>(std::min<std::int64_t>(in_flight_, std::max<std::int64_t>(0, due)));
-  }
+void Link::answered(std::deque<InFlight>::iterator through) {
+  // Answers come in the order the lines arrived, and the lines written since the last rewind
+  // arrive after every older one: from here on no old line can cause a resend request.
+  if (through->rewind == rewinds_) stale_resends_possible_ = 0;
+  in_flight_.erase(in_flight_.begin(), std::next(through));
 }
 
-Error Link::handle_resend(std::int64_t line) {
+void Link::forget_in_flight() {
+  in_flight_.clear();
+  stale_resends_possible_ = 0;
+  rejection_ok_next_ = false;
+}
+
+void Link::handle_ok(const Response& response) {
   last_answer_ = Clock::now();
-  // Every line written before the last rewind that the firmware rejects asks again for the same
-  // line: those requests are stale until the answers due before the rewind have arrived.
-  if (stale_answers_ > 0 || line > next_number_ || line < 0) {
+  pokes_ = 0;
+  // Marlin follows each `Resend:` with a plain `ok` (also with ADVANCED_OK) that answers the
+  // rejected line: no line was taken, nothing leaves the flight.
+  if (std::exchange(rejection_ok_next_, false) && !response.buffer_free) return;
+  if (response.buffer_free) {
+    firmware_.advanced_ok = true;
+    max_buffer_free_ = std::max(max_buffer_free_, *response.buffer_free);
+    // Marlin answers while the command still holds its slot, so B is one short of the buffer.
+    if (options_.receive_buffer == 0) firmware_.buffer_capacity = max_buffer_free_ + 1;
+  }
+  if (in_flight_.empty()) return;  // a duplicated `ok`
+  if (response.line && response.buffer_free) {
+    // ADVANCED_OK names the line: older lines still counted lost their `ok`; a line not in flight
+    // (answered already) means a duplicated `ok`.
+    const auto it = std::find_if(in_flight_.begin(), in_flight_.end(),
+                                 [&](const InFlight& f) { return f.number == *response.line; });
+    if (it != in_flight_.end()) answered(it);
+    return;
+  }
+  answered(in_flight_.begin());
+}
+
+Error Link::handle_resend(std::int64_t line, ErrorKind cause) {
+  last_answer_ = Clock::now();
+  rejection_ok_next_ = true;
+  if (line > next_number_ || line < 0) {
+    ++stats_.resends_ignored;
+    return {};
+  }
+  // After a rewind to N, each line written before it that still reaches the firmware is refused
+  // with `Resend: N` (a line-number error: its number is not N). A checksum error is always about
+  // the line the firmware expected, so it is never stale.
+  const bool from_old_line = line == rewind_line_ && stale_resends_possible_ > 0 &&
+                             cause != ErrorKind::checksum_mismatch && cause != ErrorKind::missing_checksum;
+  if (from_old_line) {
+    --stale_resends_possible_;
     ++stats_.resends_ignored;
     return {};
   }
@@ -137,19 +164,27 @@ Error Link::handle_resend(std::int64_t line) {
                                              std::to_string(options_.max_resends_per_line) +
                                              " times; the link is too noisy to continue");
   ++stats_.resends_acted;
-  stale_answers_ = in_flight_;
+  // The firmware took every line before `line` and will refuse every written line from `line` on
+  // (silently those its receive-buffer flush dropped): only the older ones still get an `ok`.
+  const auto refused = std::stable_partition(in_flight_.begin(), in_flight_.end(),
+                                             [&](const InFlight& f) { return f.number < line; });
+  stale_resends_possible_ = static_cast<int>(std::distance(refused, in_flight_.end()));
+  in_flight_.erase(refused, in_flight_.end());
+  ++rewinds_;
+  rewind_line_ = line;
   resend_cursor_ = line;
   last_written_ = line - 1;
   return {};
 }
 
 Error Link::handle(const Response& response) {
+  if (response.kind != ResponseKind::ok && response.kind != ResponseKind::resend) rejection_ok_next_ = false;
   switch (response.kind) {
     case ResponseKind::ok:
       handle_ok(response);
       return {};
     case ResponseKind::resend:
-      return handle_resend(*response.line);
+      return handle_resend(*response.line, std::exchange(last_error_, ErrorKind::none));
     case ResponseKind::halted:
       return make_error(Errc::printer_halted, port() + ": the printer halted: " + response.text);
     case ResponseKind::start:
@@ -158,6 +193,9 @@ Error Link::handle(const Response& response) {
                                                    std::to_string(last_written_) + "; the job stops");
       return {};
     case ResponseKind::error:
+      last_error_ = response.error;
+      last_answer_ = Clock::now();
+      return {};
     case ResponseKind::busy:
     case ResponseKind::paused_for_user:
       last_answer_ = Clock::now();
@@ -165,10 +203,7 @@ Error Link::handle(const Response& response) {
     case ResponseKind::wait:
       // Marlin says `wait` after a second with an empty buffer: whatever is still counted in
       // flight lost its `ok`. Without ADVANCED_OK this is the only sign of it.
-      if (!firmware_.advanced_ok && Clock::now() - last_write_ > milliseconds(500)) {
-        in_flight_ = 0;
-        stale_answers_ = 0;
-      }
+      if (!firmware_.advanced_ok && Clock::now() - last_write_ > milliseconds(500)) forget_in_flight();
       return {};
     default:
       return {};
@@ -184,16 +219,16 @@ Error Link::poke() {
   ++stats_.pokes;
   // A long silence means whatever was counted in flight is done or lost; the numbered M105 shows
   // which (a lost line makes the firmware ask for it).
-  in_flight_ = 0;
-  stale_answers_ = 0;
+  forget_in_flight();
   queue_.push_front({"M105", -1});
   return write_next();  // a rewind in progress goes first; the M105 follows it
 }
 
 Error Link::check_timeout() {
-  if (in_flight_ == 0 && stale_answers_ == 0) return {};
+  if (in_flight_.empty()) return {};
   const auto now = Clock::now();
-  const auto deadline = std::max(last_answer_ + options_.answer_timeout, long_deadline_);
+  auto deadline = last_answer_ + options_.answer_timeout;
+  for (const InFlight& f : in_flight_) deadline = std::max(deadline, f.long_deadline);
   if (now < deadline) return {};
   last_answer_ = now;
   return poke();
@@ -211,8 +246,7 @@ Error Link::reconnect() {
       // Lines in flight may or may not have arrived: a numbered M105 makes the firmware ask for
       // the first one it missed.
       rx_.clear();
-      in_flight_ = 0;
-      stale_answers_ = 0;
+      forget_in_flight();
       last_answer_ = Clock::now();
       queue_.push_front({"M105", -1});
       return {};
@@ -246,7 +280,7 @@ Error Link::read_lines(milliseconds wait, std::deque<std::string>& lines) {
 
 Error Link::pump(milliseconds wait) {
   const auto fill_window = [&]() -> Error {
-    while (in_flight_ < firmware_.buffer_capacity && has_next())
+    while (static_cast<int>(in_flight_.size()) < firmware_.buffer_capacity && has_next())
       if (auto error = write_next()) return error;
     return {};
   };
@@ -314,7 +348,7 @@ Error Link::connect() {
   next_number_ = 1;
   resend_cursor_ = next_number_;
   last_written_ = 0;
-  in_flight_ = 0;
+  forget_in_flight();
   connected_ = true;
   return {};
 }

@@ -440,7 +440,7 @@ void SimPrinter::process_line(std::string line) {
     command.number = number;
     if (dice_.roll(SimFaultKind::spurious_resend, config_.faults.spurious_resend) &&
         command.text.find("M110") == std::string::npos)
-      emit("Resend: " + std::to_string(number));
+      request_resend(number);
   }
   if (command.text.empty()) return;
   ring_.push_back(std::move(command));
@@ -452,7 +452,14 @@ void SimPrinter::line_error(const char* message) {
   rx_.clear();  // as gcode_line_error does: whatever else has arrived is dropped
   line_.clear();
   skip_rest_of_line_ = false;
-  emit("Resend: " + std::to_string(last_line_ + 1));
+  request_resend(last_line_ + 1);
+}
+
+// flush_and_request_resend: the request, then a plain `ok` (no ADVANCED_OK fields) for the
+// refused line.
+void SimPrinter::request_resend(std::int64_t line) {
+  emit("Resend: " + std::to_string(line));
+  emit("ok");
 }
 
 void SimPrinter::start_next_command() {

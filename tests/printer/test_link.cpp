@@ -109,13 +109,14 @@ class FakeFirmware : public sp::Transport {
   void reject(const char* why) {
     say(std::string("Error:") + why + ", Last Line: " + std::to_string(last_line_));
     say("Resend: " + std::to_string(last_line_ + 1));
-    ok(std::nullopt);
+    say("ok");  // flush_and_request_resend's plain `ok`, also with ADVANCED_OK
     rejecting_ = true;  // until the next read: models the flushed receive buffer
   }
 
   void ok(std::optional<std::int64_t> n) {
     if (advanced_ok)
-      say("ok N" + std::to_string(n.value_or(last_line_)) + " P15 B" + std::to_string(bufsize - static_cast<int>(buffer_.size())));
+      say("ok N" + std::to_string(n.value_or(last_line_)) + " P15 B" +
+          std::to_string(bufsize - static_cast<int>(buffer_.size()) - 1));  // the answered command still holds its slot
     else
       say("ok");
   }
@@ -265,7 +266,7 @@ TEST(Link, StaleDuplicateResendRequestsAreIgnored) {
   options.receive_buffer = 4;
   // The firmware's flush drops the lines behind the bad one; repeat the request as Marlin does for
   // each of them: only the first is acted on.
-  fw.emit_after[9] = "Resend: 10";
+  fw.emit_after[9] = "Resend: 10\nok";
   const auto gcode = numbered_job(60);
   const auto run = run_job(fw, gcode, options);
   ASSERT_FALSE(run.error) << run.error.message;

@@ -100,13 +100,22 @@ class Link {
     std::int64_t tag;
   };
   using Clock = std::chrono::steady_clock;
+  // A written line whose `ok` is still due. `rewind` counts the rewinds before it was written, so
+  // an answer to a line written since the last rewind shows that the firmware is past the old ones.
+  struct InFlight {
+    std::int64_t number;
+    std::uint64_t rewind;
+    Clock::time_point long_deadline;  // set for long commands: the answer may take until then
+  };
 
   Error write_line(std::int64_t number, const std::string& command);
   Error write_next();
   bool has_next() const;
   Error handle(const Response& response);
-  Error handle_resend(std::int64_t line);
+  Error handle_resend(std::int64_t line, ErrorKind cause);
   void handle_ok(const Response& response);
+  void answered(std::deque<InFlight>::iterator through);
+  void forget_in_flight();
   Error check_timeout();
   Error reconnect();
   Error read_lines(std::chrono::milliseconds wait, std::deque<std::string>& lines);
@@ -125,16 +134,20 @@ class Link {
   std::int64_t next_number_ = 0;    // number the next new line gets
   std::int64_t resend_cursor_ = 0;  // next history line to write again; == next_number_ when none
   std::int64_t last_written_ = -1;  // highest number written since the last rewind
-  int in_flight_ = 0;               // written lines whose `ok` has not arrived
-  int stale_answers_ = 0;           // answers still due to lines written before the last rewind
+  std::deque<InFlight> in_flight_;  // written lines whose `ok` has not arrived, in write order
+  std::uint64_t rewinds_ = 0;
+  std::int64_t rewind_line_ = -1;   // the line the last acted-on resend asked for
+  // Requests for rewind_line_ that lines written before that rewind may still cause (each such
+  // line is either flushed silently or rejected once); cleared by the first answer to a newer line.
+  int stale_resends_possible_ = 0;
+  ErrorKind last_error_ = ErrorKind::none;  // the Error line right before a Resend says why
+  bool rejection_ok_next_ = false;  // a Resend was just read: Marlin follows it with an `ok` of its own
   int max_buffer_free_ = 0;         // largest ADVANCED_OK B seen
   std::map<std::int64_t, int> resend_counts_;
   std::string rx_;
 
   Clock::time_point last_answer_{};
   Clock::time_point last_write_{};
-  Clock::time_point long_deadline_{};  // while a long command is unanswered
-  int oks_until_long_done_ = 0;
   int pokes_ = 0;
 };
 

@@ -118,6 +118,7 @@ class SimPrinter {
   void process_line(std::string line);
   std::string corrupted(const std::string& line);
   void line_error(const char* message);
+  void request_resend(std::int64_t line);
   void start_next_command();
   void build_steps(const std::string& text);
   void build_move(const GcodeCommand& command);
