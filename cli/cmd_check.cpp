@@ -109,6 +109,7 @@ void run(const CheckCommand& command) {
     if (search) {
       out["orientation"] = {{"found", search->printable},
                             {"candidates_tried", search->candidates_tried},
+                            {"full_checks", search->full_checks},
                             {"build_direction", vec_json(search->build_direction)},
                             {"report", report_json(search->report)}};
     }
@@ -125,7 +126,8 @@ void run(const CheckCommand& command) {
     print_direction("build direction", given.build_direction);
     print_report(given.report);
     if (search) {
-      std::printf("orientation search: %d directions tried\n", search->candidates_tried);
+      std::printf("orientation search: %d directions tried, %d fully checked\n", search->candidates_tried,
+                  search->full_checks);
       print_direction(search->printable ? "printable along" : "no printable direction found; least violating",
                       search->build_direction);
       print_report(search->report);

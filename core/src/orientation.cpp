@@ -1,5 +1,7 @@
 #include <splitprint/core/orientation.hpp>
 
+#include "overhang_screen.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -95,24 +97,43 @@ bool less_violating(const PrintabilityReport& a, const PrintabilityReport& b) {
   return a.overhang_area < b.overhang_area;
 }
 
+// When no candidate is printable, this many of those with the least screened violation get the
+// full check, to pick the least violating.
+constexpr std::size_t kRankedUnprintable = 8;
+
 }  // namespace
 
 OrientationResult find_build_direction(const Mesh& mesh, double theta_crit_deg,
                                        const OrientationOptions& options) {
+  const std::vector<Vec3> candidates = candidate_directions(mesh, options);
+  OverhangScreen screen(mesh, theta_crit_deg, options.tolerance);
   OrientationResult best;
   bool have_best = false;
-  for (const Vec3& d : candidate_directions(mesh, options)) {
-    PrintabilityReport report =
-        check_printable(mesh, bed_plane(mesh, d), theta_crit_deg, options.tolerance);
-    ++best.candidates_tried;
+  auto consider = [&](const Vec3& d) {
+    PrintabilityReport report = check_printable(mesh, bed_plane(mesh, d), theta_crit_deg, options.tolerance);
+    ++best.full_checks;
     if (report.printable || !have_best || less_violating(report, best.report)) {
       best.build_direction = d;
       best.printable = report.printable;
       best.report = std::move(report);
       have_best = true;
     }
-    if (best.printable) break;
+  };
+  for (const Vec3& d : candidates) {
+    ++best.candidates_tried;
+    if (screen.rules_out(screen.violation_lower_bound(d))) continue;
+    consider(d);
+    if (best.printable) return best;
   }
+  if (!options.rank_unprintable || candidates.empty()) return best;
+  std::vector<std::pair<double, std::size_t>> ranked;
+  ranked.reserve(candidates.size());
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    ranked.emplace_back(screen.full_violation_lower_bound(candidates[i]), i);
+  }
+  const std::size_t count = std::min(kRankedUnprintable, ranked.size());
+  std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(count), ranked.end());
+  for (std::size_t k = 0; k < count; ++k) consider(candidates[ranked[k].second]);
   return best;
 }
 

@@ -1,6 +1,8 @@
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/printability.hpp>
 
+#include "printability_tolerances.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -13,14 +15,10 @@ namespace splitprint::core {
 
 namespace {
 
-// Numerical tolerances, explicit and small. Heights closer than this fraction of the bounding-box
-// diagonal count as equal (the independent checker uses the same 1e-5).
-constexpr double kHeightTolerance = 1e-5;
-// A face whose doubled area is below this fraction of the squared diagonal is degenerate: its
-// normal means nothing, so it is not judged by the CPA condition.
-constexpr double kDegenerateArea2 = 1e-12;
-// A face exactly at θcrit passes despite rounding in its normal.
-constexpr double kCosineSlack = 1e-9;
+using printability::kCosineSlack;
+using printability::kDegenerateArea2;
+using printability::kHeightTolerance;
+
 // The faces around a vertex (or edge) hold material above it when their area-weighted normal points
 // down by more than rounding: Σ n·d < -kDownSlack · Σ |n|.
 constexpr double kDownSlack = 1e-12;

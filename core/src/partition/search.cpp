@@ -35,6 +35,7 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   }
   OrientationOptions options;
   options.tolerance = settings.ctx.tolerance;
+  options.rank_unprintable = false;
   const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options);
   if (found.printable && fits(mesh, found.build_direction, settings.bed)) return found.build_direction;
   return std::nullopt;

@@ -1,0 +1,94 @@
+#include "overhang_screen.hpp"
+
+#include "printability_tolerances.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace splitprint::core {
+
+namespace {
+// Extra margins that keep the screen from judging a face the full check would pass on rounding.
+constexpr double kScreenCosineMargin = 1e-9;
+constexpr double kScreenHeightMargins = 2.0;  // in units of the check's height tolerance
+}  // namespace
+
+OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const PrintabilityTolerance& tolerance) {
+  std::vector<int> compact(mesh.n_vertices(), -1);
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
+  for (auto v : mesh.vertices()) {
+    if (mesh.status(v).deleted()) continue;
+    compact[v.idx()] = static_cast<int>(points_.size());
+    points_.push_back(mesh.point(v));
+    lo = lo.cwiseMin(mesh.point(v));
+    hi = hi.cwiseMax(mesh.point(v));
+  }
+  const double diagonal = tolerance.length_scale > 0.0 ? tolerance.length_scale : points_.empty() ? 0.0 : (hi - lo).norm();
+  const double height_tolerance = printability::kHeightTolerance * diagonal;
+  const double degenerate_area2 = printability::kDegenerateArea2 * diagonal * diagonal;
+  faces_.reserve(mesh.n_faces());
+  for (auto f : mesh.faces()) {
+    if (mesh.status(f).deleted()) continue;
+    Face face;
+    int k = 0;
+    for (auto v : mesh.fv_range(f)) {
+      if (k < 3) face.corner[static_cast<std::size_t>(k)] = compact[v.idx()];
+      ++k;
+    }
+    if (k != 3) continue;
+    const Vec3& p0 = points_[static_cast<std::size_t>(face.corner[0])];
+    const Vec3 n = (points_[static_cast<std::size_t>(face.corner[1])] - p0)
+                       .cross(points_[static_cast<std::size_t>(face.corner[2])] - p0);
+    const double area2 = n.norm();
+    // The check does not judge degenerate faces; the screen skips anything near that size too.
+    if (area2 <= 2.0 * degenerate_area2) continue;
+    face.unit_normal = n / area2;
+    face.area = 0.5 * area2;
+    faces_.push_back(face);
+  }
+  cos_limit_ = std::cos(theta_crit_deg * std::numbers::pi / 180.0) - printability::kCosineSlack - kScreenCosineMargin;
+  judged_above_ = std::max(height_tolerance, tolerance.bed_exempt_height) + kScreenHeightMargins * height_tolerance;
+  allowed_ = tolerance.allowed_weighted_area;
+}
+
+bool OverhangScreen::rules_out(double bound) const { return allowed_ > 0.0 ? bound >= allowed_ : bound > 0.0; }
+
+double OverhangScreen::violation_lower_bound(const Vec3& d) { return lower_bound(d, true); }
+
+double OverhangScreen::full_violation_lower_bound(const Vec3& d) { return lower_bound(d, false); }
+
+double OverhangScreen::lower_bound(const Vec3& d, bool stop_early) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Vec3& p : points_) lowest = std::min(lowest, d.dot(p));
+  const double judged_from = lowest + judged_above_;
+  double bound = 0.0;
+  // Adds the face's area when it is beyond θcrit and certainly judged; true once d is ruled out.
+  auto count = [&](std::size_t i) {
+    const Face& face = faces_[i];
+    if (face.unit_normal.dot(d) >= cos_limit_) return false;
+    // Judged unless every corner lies in the bed's exempt band.
+    bool judged = false;
+    for (int c : face.corner) judged = judged || d.dot(points_[static_cast<std::size_t>(c)]) > judged_from;
+    if (!judged) return false;
+    bound += face.area;
+    return stop_early && rules_out(bound);
+  };
+  std::size_t skip = faces_.size();
+  if (stop_early && witness_ < faces_.size()) {
+    skip = witness_;
+    if (count(witness_)) return bound;
+  }
+  for (std::size_t i = 0; i < faces_.size(); ++i) {
+    if (i == skip) continue;
+    if (count(i)) {
+      witness_ = i;
+      return bound;
+    }
+  }
+  return bound;
+}
+
+}  // namespace splitprint::core

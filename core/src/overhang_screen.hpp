@@ -1,0 +1,45 @@
+#pragma once
+// A cheap necessary condition for printability, for trying many build directions: the CPA part of
+// check_printable restricted to faces that are certainly judged, with no topology. Direction
+// searches run the full check only where the screen finds no certain violation; that removes most
+// full checks, which dominate the partition search's cost.
+
+#include <splitprint/core/mesh.hpp>
+#include <splitprint/core/printability.hpp>
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace splitprint::core {
+
+class OverhangScreen {
+ public:
+  OverhangScreen(const Mesh& mesh, double theta_crit_deg, const PrintabilityTolerance& tolerance);
+
+  // A lower bound of check_printable's weighted violation area for build direction d (unit) with
+  // the bed at the mesh's lowest point; counting stops once the bound alone rules d out.
+  double violation_lower_bound(const Vec3& d);
+  // The same bound, counted in full (for ranking directions none of which is printable).
+  double full_violation_lower_bound(const Vec3& d);
+  // Whether a weighted violation of at least `bound` already makes the check fail.
+  bool rules_out(double bound) const;
+
+ private:
+  struct Face {
+    Vec3 unit_normal;
+    double area = 0.0;
+    std::array<int, 3> corner{};
+  };
+  double lower_bound(const Vec3& d, bool stop_early);
+
+  std::vector<Vec3> points_;
+  std::vector<Face> faces_;
+  double cos_limit_ = 0.0;
+  double judged_above_ = 0.0;  // a face with a corner this far above the bed is judged
+  double allowed_ = 0.0;       // check_printable's allowed weighted area; 0 means strict
+  // The face that ruled out the last direction: neighbouring directions usually share it.
+  std::size_t witness_ = 0;
+};
+
+}  // namespace splitprint::core
