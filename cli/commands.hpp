@@ -22,5 +22,6 @@ void add_partition_command(CLI::App& app);
 void add_print_command(CLI::App& app);
 void add_ports_command(CLI::App& app);
 void add_check_command(CLI::App& app);
+void add_prepare_command(CLI::App& app);
 
 }  // namespace splitprint::cli

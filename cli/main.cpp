@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   splitprint::cli::add_cut_command(app);
   splitprint::cli::add_sim_command(app);
   splitprint::cli::add_check_command(app);
+  splitprint::cli::add_prepare_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
