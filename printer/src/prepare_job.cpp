@@ -65,7 +65,7 @@ class JobProgress {
 };
 
 // An unsupported run this many extrusion widths long or shorter counts as bridged (docs/PREPARE.md).
-constexpr double bridgeable_run_widths = 2.0;
+constexpr double bridgeable_run_widths = 3.0;
 
 constexpr double partition_share = 0.5;   // of the job's progress
 constexpr double supported_share = 0.15;  // the comparison slice at the end
@@ -292,17 +292,18 @@ SupportedBaseline slice_supported(const core::Mesh& mesh, const PrinterProfile& 
   const Eigen::Matrix4d pose =
       core::print_pose(mesh, best.build_direction, {profile.bed_x, profile.bed_y, profile.build_height});
   core::transform(posed, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
-  if (core::bounding_box(posed).max.z() > profile.build_height) {
-    baseline.error = "the whole model is taller than the build height in its best orientation";
+  // Centred on the bed: support reaches beyond the model's footprint.
+  const core::BoundingBox box = core::bounding_box(posed);
+  if (box.extent().x() > profile.bed_x - 2.0 * options.edge_margin ||
+      box.extent().y() > profile.bed_y - 2.0 * options.edge_margin || box.extent().z() > profile.build_height) {
+    baseline.error = "the whole model does not fit the build volume in its best orientation";
     return baseline;
   }
-  const Result<BedLayout> layout = layout_parts({footprint_of(posed, "the whole model")}, layout_options(profile, options));
-  if (!layout) {
-    baseline.error = layout.error().message;
-    return baseline;
-  }
-  const Result<SliceResult> sliced = slice_meshes({placed(posed, layout->placements[0])}, profile, options, scratch,
-                                                  folder / "supported.gcode", true);
+  const core::Vec3 centre{profile.bed_x / 2.0, profile.bed_y / 2.0, 0.0};
+  const core::Vec3 footprint_centre{(box.min.x() + box.max.x()) / 2.0, (box.min.y() + box.max.y()) / 2.0, box.min.z()};
+  core::transform(posed, Eigen::Matrix3d::Identity(), centre - footprint_centre);
+  const Result<SliceResult> sliced =
+      slice_meshes({posed}, profile, options, scratch, folder / "supported.gcode", true);
   if (!sliced) {
     baseline.error = sliced.error().message;
     return baseline;
@@ -326,6 +327,7 @@ nlohmann::json job_json(const PreparedJob& job, const PrinterProfile& profile, c
     for (int r = 0; r < 4; ++r) to_print.push_back({part.to_print(r, 0), part.to_print(r, 1), part.to_print(r, 2), part.to_print(r, 3)});
     parts.push_back({{"file", part.file},
                      {"volume_mm3", part.volume_mm3},
+                     {"overhang_area_mm2", part.overhang_area_mm2},
                      {"base_trim_mm", part.base_trim_mm},
                      {"skipped", part.skipped},
                      {"to_print", to_print},
@@ -407,7 +409,7 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
     const std::string file = numbered("part-%03zu.stl", i);
     core::write_stl_binary(folder / file, part.mesh);
     const std::optional<double> trim = base_trim(part.mesh, profile);
-    job.parts.push_back({file, part.volume, trim.value_or(0.0), !trim, part.to_print, part.build_direction, {}});
+    job.parts.push_back({file, part.volume, part.overhang_area, trim.value_or(0.0), !trim, part.to_print, part.build_direction, {}});
     if (!trim && part.volume >= max_skipped_volume_mm3) {
       throw JobFailed{prepare_error(PrepareErrc::no_first_layer,
                                     file + " (" + std::to_string(part.volume) + " mm3) rests on the bed with too small a " +

@@ -53,7 +53,7 @@ struct PrepareOptions {
 };
 
 // The toolpath analyser's verdict on a plate. Its violations are runs along single segments;
-// runs that meet on one layer are joined, and a joined run no longer than bridge_mm (two extrusion
+// runs that meet on one layer are joined, and a joined run no longer than bridge_mm (three extrusion
 // widths) is held by supported extrusion on both sides or is a speck on a thin feature's edge
 // (docs/PREPARE.md). The plate is support-free when no joined run is longer.
 struct PlateCheck {
@@ -72,6 +72,7 @@ struct PlateCheck {
 struct PreparedPart {
   std::string file;        // part-NNN.stl, in its print pose
   double volume_mm3 = 0.0;
+  double overhang_area_mm2 = 0.0;  // faces beyond θcrit in its print pose (0 with the strict check)
   // Sliced with this much of its base cut off (a part resting on a point or an edge has no first
   // layer otherwise); 0 for most parts. The part file keeps the whole part.
   double base_trim_mm = 0.0;
