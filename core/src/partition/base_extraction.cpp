@@ -86,10 +86,11 @@ std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& ba
   const Vec3 anchor = base_centroid(part, base);
 
   std::optional<CutProposal> best;
+  const FaceGraph graph(part);
   Vec3 sweep = d;
   for (double gamma = kInitialRotationDeg; gamma >= kFinalRotationDeg && sweep.dot(d) >= cos_limit;
        gamma /= 2.0) {
-    const Growth growth = grow_printable_region(part, base.faces, d, bed, sweep, ctx);
+    const Growth growth = grow_printable_region(graph, base.faces, d, bed, sweep, ctx);
     if (growth.exhausted) {
       // Everything connected to the base prints from it: a plane above the part keeps it whole.
       CutProposal whole{Plane::from_normal_offset(sweep, growth.stop_height + clearance), -1, anchor, d,

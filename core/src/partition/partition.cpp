@@ -191,7 +191,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   const int threads = std::max(
       1, options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   partition::SearchMonitor monitor;
-  std::vector<std::future<std::pair<std::vector<partition::NodePtr>, int>>> searches;
+  std::vector<std::future<partition::SearchOutcome>> searches;
   for (int t = 0; t < threads; ++t) {
     partition::SearchSettings settings = base_settings;
     settings.cut_budget = budget / threads + (t < budget % threads ? 1 : 0);
@@ -199,10 +199,11 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
       std::seed_seq sequence{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
                              static_cast<std::uint32_t>(t)};
       partition::Rng rng(sequence);
-      int cuts = 0;
       try {
-        auto best = partition::run_search(roots, settings, rng, monitor, cuts);
-        return std::make_pair(std::move(best), cuts);
+        // The nodes cache primitives as the search finds them, so each thread searches its own.
+        std::vector<partition::NodePtr> own_roots;
+        for (const auto& root : roots) own_roots.push_back(std::make_shared<partition::Node>(*root));
+        return partition::run_search(own_roots, settings, rng, monitor);
       } catch (...) {
         monitor.cancelled = true;  // stop the other threads too; the exception reaches the caller
         throw;
@@ -226,15 +227,28 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   }
   PartitionResult result;
   result.threads = threads;
-  std::vector<partition::NodePtr> best;
+  std::vector<partition::SearchOutcome> outcomes;
   std::exception_ptr failure;
   for (auto& search : searches) {
     try {
-      auto [leaves, cuts] = search.get();
-      result.cuts += cuts;
-      if (!leaves.empty() && (best.empty() || leaves.size() < best.size())) best = std::move(leaves);
+      outcomes.push_back(search.get());
+      result.cuts += outcomes.back().cuts;
     } catch (...) {
       if (!failure) failure = std::current_exception();
+    }
+  }
+  // Fewest parts among what each thread had found by the common stopping point; ties go to the
+  // earliest found, then to the first thread.
+  std::vector<partition::NodePtr> best;
+  int best_found_at = 0;
+  const int stop_at = monitor.stop_at_cut.load();
+  for (const auto& outcome : outcomes) {
+    const auto* found = outcome.best_within(stop_at);
+    if (found == nullptr) continue;
+    if (best.empty() || found->leaves.size() < best.size() ||
+        (found->leaves.size() == best.size() && found->found_at_cut < best_found_at)) {
+      best = found->leaves;
+      best_found_at = found->found_at_cut;
     }
   }
   if (cancelled) throw Cancelled();

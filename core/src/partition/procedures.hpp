@@ -8,6 +8,7 @@
 #include <splitprint/core/plane.hpp>
 #include <splitprint/core/printability.hpp>
 
+#include <array>
 #include <optional>
 #include <random>
 #include <span>
@@ -50,6 +51,9 @@ struct PlanarRegion {
 // Planar regions that can serve as bases (§4.1: adjacent planes within θcrit, no neighbouring face
 // below), in the randomised area order u_i^(a_max/a_i), largest first.
 std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng);
+// Its two steps: the regions that can serve as bases (in a fixed order), and the randomised order.
+std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext& ctx);
+std::vector<PlanarRegion> randomised_area_order(std::vector<PlanarRegion> bases, Rng& rng);
 
 // Priority-queue growth (§4.1 step 1 and Algorithm 2's PRINTABLEPART): starting from `seeds`, visit
 // faces in order of height along `direction` above `reference`, while they are printable from it.
@@ -71,6 +75,24 @@ Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle>
 // printability along `build_direction` from the bed plane {build_direction·x = bed_height}.
 // stop_height is then measured along `sweep`. The first form is this one with sweep = direction.
 Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
+                             const Vec3& build_direction, double bed_height, const Vec3& sweep,
+                             const ProcedureContext& ctx);
+
+// A part's faces and vertex-face incidences as flat arrays (indices as in the mesh), for procedures
+// that grow regions over one part many times: OpenMesh's circulators would cost more than the growth.
+struct FaceGraph {
+  explicit FaceGraph(const Mesh& part);
+  std::span<const int> faces_around(int vertex) const {
+    return {faces_of_vertex.data() + first_face_of_vertex[vertex],
+            faces_of_vertex.data() + first_face_of_vertex[vertex + 1]};
+  }
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 3>> corners;   // per face, in the mesh's order; {-1, -1, -1} if deleted
+  std::vector<Vec3> doubled_normal;          // (b − a) × (c − a)
+  std::vector<int> first_face_of_vertex;     // faces around v: faces_of_vertex[first[v] .. first[v + 1])
+  std::vector<int> faces_of_vertex;
+};
+Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHandle> seeds,
                              const Vec3& build_direction, double bed_height, const Vec3& sweep,
                              const ProcedureContext& ctx);
 

@@ -53,7 +53,7 @@ double clipped_six_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec
 
 }  // namespace
 
-std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng) {
+std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext& ctx) {
   const std::size_t nf = part.n_faces();
   std::vector<Vec3> normal(nf);
   for (auto f : part.faces()) normal[f.idx()] = face_unit_normal(part, f);
@@ -124,8 +124,11 @@ std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureConte
     }
     if (usable) bases.push_back(region);
   }
+  return bases;
+}
 
-  // The randomised area order: sort by u^(a_max/a), compared through its logarithm.
+std::vector<PlanarRegion> randomised_area_order(std::vector<PlanarRegion> bases, Rng& rng) {
+  // Sort by u^(a_max/a), compared through its logarithm.
   double a_max = 0.0;
   for (const auto& b : bases) a_max = std::max(a_max, b.area);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
@@ -144,12 +147,46 @@ std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureConte
   return ordered;
 }
 
+std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng) {
+  return randomised_area_order(usable_bases(part, ctx), rng);
+}
+
 Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
                              const Vec3& direction, double reference_height, const ProcedureContext& ctx) {
   return grow_printable_region(part, seeds, direction, reference_height, direction, ctx);
 }
 
+FaceGraph::FaceGraph(const Mesh& part)
+    : points(part.points(), part.points() + part.n_vertices()),
+      corners(part.n_faces(), {-1, -1, -1}),
+      doubled_normal(part.n_faces(), Vec3::Zero()),
+      first_face_of_vertex(part.n_vertices() + 1, 0) {
+  for (auto f : part.faces()) {
+    if (part.status(f).deleted()) continue;
+    auto& c = corners[static_cast<std::size_t>(f.idx())];
+    int k = 0;
+    for (auto v : part.fv_range(f)) c[static_cast<std::size_t>(k++)] = v.idx();
+    doubled_normal[static_cast<std::size_t>(f.idx())] =
+        (points[static_cast<std::size_t>(c[1])] - points[static_cast<std::size_t>(c[0])])
+            .cross(points[static_cast<std::size_t>(c[2])] - points[static_cast<std::size_t>(c[0])]);
+    for (int v : c) ++first_face_of_vertex[static_cast<std::size_t>(v) + 1];
+  }
+  for (std::size_t v = 0; v + 1 < first_face_of_vertex.size(); ++v) first_face_of_vertex[v + 1] += first_face_of_vertex[v];
+  faces_of_vertex.resize(static_cast<std::size_t>(first_face_of_vertex.back()));
+  std::vector<int> fill(first_face_of_vertex.begin(), first_face_of_vertex.end() - 1);
+  for (std::size_t f = 0; f < corners.size(); ++f) {
+    if (corners[f][0] < 0) continue;
+    for (int v : corners[f]) faces_of_vertex[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int>(f);
+  }
+}
+
 Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
+                             const Vec3& build_direction, double bed_height, const Vec3& sweep,
+                             const ProcedureContext& ctx) {
+  return grow_printable_region(FaceGraph(part), seeds, build_direction, bed_height, sweep, ctx);
+}
+
+Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHandle> seeds,
                              const Vec3& build_direction, double bed_height, const Vec3& sweep,
                              const ProcedureContext& ctx) {
   const Vec3& d = build_direction;
@@ -157,22 +194,20 @@ Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle>
   const double eps = height_epsilon(ctx);
   const double band = bed_band(ctx);
   const double allowed = ctx.tolerance.allowed_weighted_area;
-  auto height = [&](Mesh::VertexHandle v) { return d.dot(part.point(v)) - bed_height; };
+  const std::vector<Vec3>& points = part.points;
+  auto point = [&](int v) -> const Vec3& { return points[static_cast<std::size_t>(v)]; };
+  auto height = [&](int v) { return d.dot(point(v)) - bed_height; };
 
   // Unsupported local minimum (SF): off the bed, no neighbour lower, and the surface there faces down.
-  auto unsupported = [&](Mesh::VertexHandle v) {
+  auto unsupported = [&](int v) {
     const double h = height(v);
     if (h <= band) return false;
-    for (auto w : part.vv_range(v)) {
-      if (height(w) < h - eps) return false;
-    }
     Vec3 n = Vec3::Zero();
-    for (auto f : part.vf_range(v)) {
-      auto fv = part.cfv_iter(f);
-      const Vec3& a = part.point(*fv);
-      const Vec3& b = part.point(*++fv);
-      const Vec3& c = part.point(*++fv);
-      n += (b - a).cross(c - a);
+    for (int f : part.faces_around(v)) {
+      for (int w : part.corners[static_cast<std::size_t>(f)]) {
+        if (height(w) < h - eps) return false;
+      }
+      n += part.doubled_normal[static_cast<std::size_t>(f)];
     }
     return n.dot(d) < 0.0;
   };
@@ -182,85 +217,74 @@ Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle>
     int face;
     bool operator<(const Entry& o) const { return key != o.key ? key > o.key : face > o.face; }
   };
-  std::vector<char> queued(part.n_faces(), 0);
+  const std::size_t nf = part.corners.size();
+  // 0: not seen, 1: queued, 2: a seed (queued and never judged).
+  std::vector<char> state(nf, 0);
   std::priority_queue<Entry> queue;
-  auto sweep_key = [&](Mesh::FaceHandle f) {
-    double k = 1e300;
-    for (auto v : part.fv_range(f)) k = std::min(k, sweep.dot(part.point(v)));
-    return k;
+  auto sweep_key = [&](int f) {
+    const auto& c = part.corners[static_cast<std::size_t>(f)];
+    return std::min({sweep.dot(point(c[0])), sweep.dot(point(c[1])), sweep.dot(point(c[2]))});
   };
-  std::vector<char> is_seed(part.n_faces(), 0);
   for (auto f : seeds) {
-    is_seed[f.idx()] = 1;
-    if (!queued[f.idx()]) {
-      queued[f.idx()] = 1;
-      queue.push({sweep_key(f), f.idx()});
-    }
+    if (state[static_cast<std::size_t>(f.idx())] == 0) queue.push({sweep_key(f.idx()), f.idx()});
+    state[static_cast<std::size_t>(f.idx())] = 2;
   }
 
   Growth growth;
-  std::vector<Mesh::FaceHandle> visited;
+  std::vector<int> visited;
   auto enclosed_volume = [&](double stop) {
     double six = 0.0;
-    for (auto g : visited) {
-      auto gv = part.cfv_iter(g);
-      const Vec3& p = part.point(*gv);
-      const Vec3& q = part.point(*++gv);
-      const Vec3& r = part.point(*++gv);
-      six += clipped_six_volume(p, q, r, sweep, stop);
+    for (int g : visited) {
+      const auto& c = part.corners[static_cast<std::size_t>(g)];
+      six += clipped_six_volume(point(c[0]), point(c[1]), point(c[2]), sweep, stop);
     }
     return six / 6.0;
   };
-  double violation = 0.0;           // weighted violation area so far (the paper's tolerance)
+  double violation = 0.0;  // weighted violation area so far (the paper's tolerance)
   while (!queue.empty()) {
     const Entry top = queue.top();
-    const Mesh::FaceHandle f(top.face);
-    auto fv = part.cfv_iter(f);
-    const Mesh::VertexHandle va = *fv, vb = *++fv, vc = *++fv;
-    const Vec3& a = part.point(va);
-    const Vec3& b = part.point(vb);
-    const Vec3& c = part.point(vc);
-    const Vec3 cross = (b - a).cross(c - a);
-    if (!is_seed[f.idx()]) {
-      const double top_height = std::max({height(va), height(vb), height(vc)});
+    const auto& c = part.corners[static_cast<std::size_t>(top.face)];
+    if (state[static_cast<std::size_t>(top.face)] != 2) {
+      const double h[3] = {height(c[0]), height(c[1]), height(c[2])};
       double penalty = 0.0;
-      if (top_height > band) {
+      if (std::max({h[0], h[1], h[2]}) > band) {
+        const Vec3& cross = part.doubled_normal[static_cast<std::size_t>(top.face)];
         const double len = cross.norm();
         const double area = 0.5 * len;
         if (len > 0.0 && cross.dot(d) < min_dot * len) penalty = area;
-        Mesh::VertexHandle lowest = va;
-        if (height(vb) < height(lowest)) lowest = vb;
-        if (height(vc) < height(lowest)) lowest = vc;
+        const int lowest = h[1] < h[0] ? (h[2] < h[1] ? c[2] : c[1]) : (h[2] < h[0] ? c[2] : c[0]);
         if (unsupported(lowest)) penalty = 100.0 * area;
       }
       if (penalty > 0.0) {
         violation += penalty;
         if (violation >= allowed) {
           growth.stop_height = top.key;
-          growth.limiting_face = f;
-          Mesh::VertexHandle lowest = va;
-          if (sweep.dot(b) < sweep.dot(part.point(lowest))) lowest = vb;
-          if (sweep.dot(c) < sweep.dot(part.point(lowest))) lowest = vc;
-          growth.limiting_vertex = lowest;
+          growth.limiting_face = Mesh::FaceHandle(top.face);
+          int lowest = c[0];
+          if (sweep.dot(point(c[1])) < sweep.dot(point(lowest))) lowest = c[1];
+          if (sweep.dot(point(c[2])) < sweep.dot(point(lowest))) lowest = c[2];
+          growth.limiting_vertex = Mesh::VertexHandle(lowest);
           growth.volume = enclosed_volume(growth.stop_height);
           return growth;
         }
       }
     }
     queue.pop();
-    visited.push_back(f);
-    for (auto v : {va, vb, vc}) {
-      for (auto g : part.vf_range(v)) {
-        if (!queued[g.idx()]) {
-          queued[g.idx()] = 1;
-          queue.push({sweep_key(g), g.idx()});
+    visited.push_back(top.face);
+    for (int v : c) {
+      for (int g : part.faces_around(v)) {
+        if (state[static_cast<std::size_t>(g)] == 0) {
+          state[static_cast<std::size_t>(g)] = 1;
+          queue.push({sweep_key(g), g});
         }
       }
     }
   }
   growth.exhausted = true;
   double top_height = -1e300;
-  for (auto v : part.vertices()) top_height = std::max(top_height, sweep.dot(part.point(v)));
+  for (const auto& c : part.corners) {
+    if (c[0] >= 0) top_height = std::max({top_height, sweep.dot(point(c[0])), sweep.dot(point(c[1])), sweep.dot(point(c[2]))});
+  }
   growth.stop_height = top_height;
   growth.volume = enclosed_volume(growth.stop_height);
   return growth;

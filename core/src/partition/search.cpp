@@ -114,8 +114,8 @@ CutProposal random_plane(const Mesh& mesh, Rng& rng) {
   return proposal;
 }
 
-// The primitives found in one piece, popped once each at one recursion level.
-struct Primitives {
+// The primitives of one piece not yet used at one recursion level (each is popped once there).
+struct LevelPrimitives {
   std::vector<PlanarRegion> bases;
   std::vector<Tip> tips;
   std::vector<TJunction> junctions;
@@ -129,13 +129,19 @@ class Search {
       : settings_(settings), rng_(rng), monitor_(monitor), budget_(settings.cut_budget),
         max_depth_(settings.params.max_depth) {}
 
-  std::vector<NodePtr> run(const std::vector<NodePtr>& roots) {
-    if (std::all_of(roots.begin(), roots.end(), [](const NodePtr& n) { return n->printable(); })) return roots;
-    // One search ends when it backtracks out of depth 0; restart while nothing was found.
-    while (budget_ > 0 && best_.empty() && !monitor_.cancelled) recurse(roots, 0);
-    return best_;
+  SearchOutcome run(const std::vector<NodePtr>& roots) {
+    if (std::all_of(roots.begin(), roots.end(), [](const NodePtr& n) { return n->printable(); })) {
+      outcome_.improvements.push_back({0, roots});
+      return outcome_;
+    }
+    // A piece that does not print whole needs at least two parts.
+    for (const NodePtr& root : roots) fewest_possible_ += root->printable() ? 1 : 2;
+    // One search ends when it backtracks out of depth 0; restart until the cut budget is spent,
+    // keeping the best partition and its depth bound.
+    while (searching()) recurse(roots, 0);
+    outcome_.cuts = cuts_;
+    return outcome_;
   }
-  int cuts() const { return cuts_; }
 
  private:
   void recurse(const std::vector<NodePtr>& parts, int depth) {
@@ -145,11 +151,12 @@ class Search {
     }
     if (index == parts.size()) return;
     const NodePtr part = parts[index];
-    Primitives primitives;
-    primitives.bases = candidate_bases(part->mesh, settings_.ctx, rng_);
+    LevelPrimitives primitives;
+    if (!part->primitives.bases) part->primitives.bases = usable_bases(part->mesh, settings_.ctx);
+    primitives.bases = randomised_area_order(*part->primitives.bases, rng_);
     std::reverse(primitives.bases.begin(), primitives.bases.end());  // pop from the back, largest first
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
-    while (budget_ > 0 && depth < max_depth_ && !monitor_.cancelled) {
+    while (depth < max_depth_ && searching()) {
       const CutProposal proposal = propose(*part, primitives);
       --budget_;
       ++cuts_;
@@ -163,10 +170,17 @@ class Search {
         }
         next.insert(next.end(), pieces.begin(), pieces.end());
         if (std::all_of(next.begin(), next.end(), [](const NodePtr& n) { return n->printable(); })) {
-          if (best_.empty() || next.size() < best_.size()) {
-            best_ = next;
-            max_depth_ = depth;
+          if (outcome_.improvements.empty() || next.size() < outcome_.improvements.back().leaves.size()) {
+            outcome_.improvements.push_back({cuts_, next});
+            // The paper then searches only shallower levels; searching the best's own level too
+            // finds partitions that need as many cuts but make fewer parts.
+            max_depth_ = depth + 1;
             publish_best(static_cast<int>(next.size()));
+            if (static_cast<int>(next.size()) <= fewest_possible_) {
+              int stop = monitor_.stop_at_cut.load();
+              while (cuts_ < stop && !monitor_.stop_at_cut.compare_exchange_weak(stop, cuts_)) {
+              }
+            }
           }
         } else {
           recurse(next, depth + 1);
@@ -178,7 +192,7 @@ class Search {
 
   // Picks a procedure by the Table 1 probabilities; a procedure with nothing left to offer (or no
   // result) falls back to a random plane.
-  CutProposal propose(const Node& part, Primitives& primitives) {
+  CutProposal propose(const Node& part, LevelPrimitives& primitives) {
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     const SearchParameters& p = settings_.params;
     const double r = uniform(rng_);
@@ -191,7 +205,8 @@ class Search {
       }
     } else if (r < p.p_base + p.p_tip) {
       if (!primitives.tips_detected) {
-        primitives.tips = detect_tips(part.mesh, settings_.ctx);
+        if (!part.primitives.tips) part.primitives.tips = detect_tips(part.mesh, settings_.ctx);
+        primitives.tips = *part.primitives.tips;
         std::shuffle(primitives.tips.begin(), primitives.tips.end(), rng_);
         primitives.tips_detected = true;
       }
@@ -202,7 +217,8 @@ class Search {
       }
     } else if (r < p.p_base + p.p_tip + p.p_t_junction) {
       if (!primitives.junctions_detected) {
-        primitives.junctions = detect_t_junctions(part.mesh, settings_.ctx);
+        if (!part.primitives.junctions) part.primitives.junctions = detect_t_junctions(part.mesh, settings_.ctx);
+        primitives.junctions = *part.primitives.junctions;
         std::shuffle(primitives.junctions.begin(), primitives.junctions.end(), rng_);
         primitives.junctions_detected = true;
       }
@@ -213,6 +229,10 @@ class Search {
       }
     }
     return proposal ? *proposal : random_plane(part.mesh, rng_);
+  }
+
+  bool searching() const {
+    return budget_ > 0 && cuts_ < monitor_.stop_at_cut.load(std::memory_order_relaxed) && !monitor_.cancelled;
   }
 
   void publish_best(int parts) {
@@ -228,7 +248,8 @@ class Search {
   int max_depth_;
   int cuts_ = 0;
   int next_cut_id_ = 0;
-  std::vector<NodePtr> best_;
+  int fewest_possible_ = 0;
+  SearchOutcome outcome_;
 };
 
 // Leaves grouped by the cut that made them, in order of first appearance.
@@ -317,12 +338,18 @@ std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const Searc
   return node;
 }
 
-std::vector<NodePtr> run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
-                                SearchMonitor& monitor, int& cuts_done) {
-  Search search(settings, rng, monitor);
-  std::vector<NodePtr> best = search.run(roots);
-  cuts_done += search.cuts();
+const SearchOutcome::Improvement* SearchOutcome::best_within(int cut_limit) const {
+  const Improvement* best = nullptr;
+  for (const Improvement& improvement : improvements) {
+    if (improvement.found_at_cut <= cut_limit) best = &improvement;
+  }
   return best;
+}
+
+SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
+                         SearchMonitor& monitor) {
+  Search search(settings, rng, monitor);
+  return search.run(roots);
 }
 
 std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,

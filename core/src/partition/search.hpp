@@ -7,6 +7,7 @@
 #include <splitprint/core/partition.hpp>
 
 #include <atomic>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -25,6 +26,15 @@ struct Node {
   int extracted_side = 0;               // +1/-1: the extracted piece of that cut; 0: a remainder
   int sibling_count = 0;                // pieces that cut made (this one included)
   bool printable() const { return build_direction.has_value(); }
+  // The piece's primitives that depend on its mesh alone, found on first use: a piece stays in the
+  // search for many cuts and every restart begins at the input's pieces. Each search thread has
+  // its own copies of those, so nothing here is shared between threads.
+  struct Primitives {
+    std::optional<std::vector<PlanarRegion>> bases;  // usable_bases, before the randomised order
+    std::optional<std::vector<Tip>> tips;
+    std::optional<std::vector<TJunction>> junctions;
+  };
+  mutable Primitives primitives;
 };
 
 // Everything a search thread reads; shared, never written.
@@ -40,15 +50,31 @@ struct SearchMonitor {
   std::atomic<int> cuts{0};
   std::atomic<int> best_parts{0};  // fewest parts found by any thread so far (0: none yet)
   std::atomic<bool> cancelled{false};
+  // The earliest point, in cuts made by one thread, at which some thread found a partition into the
+  // fewest parts possible. Every thread stops there and only results found by then count, so the
+  // outcome does not depend on how fast each thread ran.
+  std::atomic<int> stop_at_cut{std::numeric_limits<int>::max()};
+};
+
+// One thread's search: each improvement with the number of cuts it had made when it found it.
+struct SearchOutcome {
+  struct Improvement {
+    int found_at_cut = 0;
+    std::vector<NodePtr> leaves;
+  };
+  std::vector<Improvement> improvements;  // fewer parts each time
+  int cuts = 0;
+  // The best partition found within the first `cuts` cuts (null if none).
+  const Improvement* best_within(int cuts) const;
 };
 
 // A piece judged for printability: the hinted direction first, then find_build_direction.
 std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings);
 
-// Runs Algorithm 3 (restarting while budget remains and no solution is known). Returns the best
-// partition found (empty if none) and adds the cuts it made to `cuts_done`.
-std::vector<NodePtr> run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
-                                SearchMonitor& monitor, int& cuts_done);
+// Runs Algorithm 3, restarting until the cut budget is spent or monitor.stop_at_cut is reached.
+// The roots must be this thread's own.
+SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
+                         SearchMonitor& monitor);
 
 // §4.5: replaces sibling leaves by their parent where the parent prints from one of their
 // directions, and moves extracted pieces' cut planes back by `retraction` where every resulting

@@ -285,10 +285,11 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
     return Vec3(top + 0.1 * (seed_centroid - top) - inset * seed_normal);
   };
   SideVolume side_volume(part);
+  const FaceGraph graph(part);
   auto printable_part = [&](const Vec3& n) {
     double lowest = std::numeric_limits<double>::infinity();
-    for (auto v : part.vertices()) lowest = std::min(lowest, n.dot(part.point(v)));
-    TipCandidate c{n, grow_printable_region(part, seeds, n, lowest - reach, -n, ctx)};
+    for (const Vec3& p : graph.points) lowest = std::min(lowest, n.dot(p));
+    TipCandidate c{n, grow_printable_region(graph, seeds, n, lowest - reach, -n, ctx)};
     c.volume = side_volume(anchor_of(n), n, -c.growth.stop_height);
     return c;
   };
