@@ -3,7 +3,8 @@
 # a real G-code file, against the wire limit (bytes / 11520 per second), plain ok with --buffer 4,
 # ADVANCED_OK, 1% corrupted lines, and the same file through Debian's printcore.
 #   bench/stream_bench.sh [SPLITPRINT_BINARY] [GCODE_FILE] [LINES]
-# LINES cuts the file (default 6000) so that a run takes about a minute per row.
+# LINES cuts the file (default 6000, about 20 s a row). Seconds are the wall time of the whole
+# host process (connection included). Prints the machine's load before the table.
 set -euo pipefail
 bin=${1:-build/release/cli/splitprint}
 file=${2:-../shared/gcode/fandisk-40mm.gcode}
@@ -11,8 +12,24 @@ lines=${3:-6000}
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 head -n "$lines" "$file" > "$work/job.gcode"
-# The wire carries what the host sends: stripped commands with N and checksum, and a newline.
-commands=$(grep -v '^\s*;' "$work/job.gcode" | sed 's/;.*//' | grep -c '[^[:space:]]' || true)
+# The wire carries what the host sends: each command stripped of comments and extra blanks,
+# numbered from 1 (after M110 N0) with its XOR checksum, and a newline. Counted exactly.
+read -r commands wire_bytes < <(/usr/bin/python3 - "$work/job.gcode" <<'PY'
+import sys
+n = size = 0
+for raw in open(sys.argv[1], encoding="utf-8", errors="replace"):
+    command = " ".join(raw.split(";")[0].split())
+    if not command:
+        continue
+    n += 1
+    line = "N%d %s" % (n, command)
+    checksum = 0
+    for c in line.encode():
+        checksum ^= c
+    size += len(line) + len("*%d\n" % checksum)
+print(n, size)
+PY
+)
 
 start_sim() {  # start_sim NAME SIM-ARGS...
   local name=$1; shift
@@ -22,8 +39,8 @@ start_sim() {  # start_sim NAME SIM-ARGS...
 }
 stop_sim() { kill -INT "$sim_pid" 2>/dev/null || true; wait "$sim_pid" 2>/dev/null || true; }
 
-row() {  # row LABEL SECONDS WIRE_BYTES
-  awk -v label="$1" -v s="$2" -v bytes="$3" -v n="$commands" 'BEGIN {
+row() {  # row LABEL SECONDS
+  awk -v label="$1" -v s="$2" -v bytes="$wire_bytes" -v n="$commands" 'BEGIN {
     wire = bytes / 11520; printf "| %-34s | %8.1f | %8.0f | %8.0f | %5.1f%% |\n", label, s, n / s, n / wire, 100 * wire / s }'
 }
 
@@ -34,14 +51,12 @@ splitprint_run() {  # splitprint_run LABEL "SIM-ARGS" "PRINT-ARGS"
   out=$("$bin" print "$work/job.gcode" --port "$work/$1.tty" --baud 115200 --quiet $3)
   t1=$(date +%s.%N)
   stop_sim
-  # Wire bytes of one clean pass: each command numbered and checksummed, newline-terminated.
-  local bytes
-  bytes=$(awk '{ sub(/;.*/, ""); gsub(/^[ \t]+|[ \t]+$/, ""); if (length($0)) { n++; b += length($0) + length("N" n " ") + 4 } }
-               END { print b }' "$work/job.gcode")
-  row "$1" "$(echo "$t1 - $t0" | bc)" "$bytes"
+  row "$1" "$(echo "$t1 - $t0" | bc)"
   echo "    $out" >&2
 }
 
+echo "load average before the runs: $(cut -d' ' -f1-3 /proc/loadavg); $commands commands, $wire_bytes wire bytes"
+echo
 echo "| run | seconds | lines/s | wire limit lines/s | of wire |"
 echo "|---|---|---|---|---|"
 splitprint_run "splitprint, plain ok, --buffer 4" "" "--buffer 4"
@@ -54,7 +69,5 @@ if command -v printcore >/dev/null; then
   /usr/bin/python3 "$(command -v printcore)" -b 115200 -s "$work/printcore.tty" "$work/job.gcode" >/dev/null 2>&1 || true
   t1=$(date +%s.%N)
   stop_sim
-  bytes=$(awk '{ sub(/;.*/, ""); gsub(/^[ \t]+|[ \t]+$/, ""); if (length($0)) { n++; b += length($0) + length("N" n " ") + 4 } }
-               END { print b }' "$work/job.gcode")
-  row "printcore (printrun)" "$(echo "$t1 - $t0" | bc)" "$bytes"
+  row "printcore (printrun), plain ok" "$(echo "$t1 - $t0" | bc)"
 fi

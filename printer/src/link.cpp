@@ -43,7 +43,16 @@ Link::Link(Transport& transport, LinkOptions options) : transport_(transport), o
 
 void Link::send(std::string command, std::int64_t tag) { queue_.push_back({std::move(command), tag}); }
 
-bool Link::idle() const { return !has_next() && in_flight_.empty(); }
+// Without ADVANCED_OK a lost or duplicated `ok` cannot be told from a real one, so the end of a
+// job is fenced with an M105: its `ok T:..` comes after every earlier line has been executed.
+bool Link::idle() const {
+  return !has_next() && in_flight_.empty() && (firmware_.advanced_ok || executed_through_ == writes_);
+}
+
+bool Link::needs_fence() const {
+  return !firmware_.advanced_ok && connected_ && !has_next() && executed_through_ != writes_ &&
+         (probes_.empty() || probes_.back().sequence != writes_);
+}
 
 std::optional<std::int64_t> Link::drop_queued() {
   std::optional<std::int64_t> smallest;
@@ -71,7 +80,9 @@ Error Link::write_line(std::int64_t number, const std::string& command) {
     long_deadline = now + options_.long_command_timeout;
     if (const auto parsed = parse_gcode_command(command); parsed && parsed->is('G', 4)) long_deadline += dwell_time(*parsed);
   }
-  in_flight_.push_back({number, rewinds_, long_deadline});
+  ++writes_;
+  in_flight_.push_back({number, rewinds_, writes_, long_deadline});
+  if (command == "M105") probes_.push_back({number, writes_});
   ++stats_.lines_written;
   last_written_ = number;
   last_write_ = now;
@@ -110,13 +121,29 @@ void Link::answered(std::deque<InFlight>::iterator through) {
 
 void Link::forget_in_flight() {
   in_flight_.clear();
+  probes_.clear();
   stale_resends_possible_ = 0;
   rejection_ok_next_ = false;
+}
+
+void Link::handle_probe_answer() {
+  // Answers come in order: whatever was written before the M105 has been executed, and lines
+  // still counted before it lost their `ok`.
+  const Probe probe = probes_.front();
+  probes_.pop_front();
+  executed_through_ = std::max(executed_through_, probe.sequence);
+  const auto after = std::find_if(in_flight_.begin(), in_flight_.end(),
+                                  [&](const InFlight& f) { return f.sequence > probe.sequence; });
+  if (after != in_flight_.begin()) answered(std::prev(after));
 }
 
 void Link::handle_ok(const Response& response) {
   last_answer_ = Clock::now();
   pokes_ = 0;
+  if (!response.temperatures.empty() && !probes_.empty()) {
+    rejection_ok_next_ = false;
+    return handle_probe_answer();
+  }
   // Marlin follows each `Resend:` with a plain `ok` (also with ADVANCED_OK) that answers the
   // rejected line: no line was taken, nothing leaves the flight.
   if (std::exchange(rejection_ok_next_, false) && !response.buffer_free) return;
@@ -170,6 +197,7 @@ Error Link::handle_resend(std::int64_t line, ErrorKind cause) {
                                              [&](const InFlight& f) { return f.number < line; });
   stale_resends_possible_ = static_cast<int>(std::distance(refused, in_flight_.end()));
   in_flight_.erase(refused, in_flight_.end());
+  std::erase_if(probes_, [&](const Probe& p) { return p.number >= line; });
   ++rewinds_;
   rewind_line_ = line;
   resend_cursor_ = line;
@@ -280,8 +308,11 @@ Error Link::read_lines(milliseconds wait, std::deque<std::string>& lines) {
 
 Error Link::pump(milliseconds wait) {
   const auto fill_window = [&]() -> Error {
-    while (static_cast<int>(in_flight_.size()) < firmware_.buffer_capacity && has_next())
+    while (static_cast<int>(in_flight_.size()) < firmware_.buffer_capacity) {
+      if (needs_fence()) queue_.push_back({"M105", -1});
+      if (!has_next()) break;
       if (auto error = write_next()) return error;
+    }
     return {};
   };
   if (auto error = fill_window()) return error;

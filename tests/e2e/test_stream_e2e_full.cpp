@@ -1,5 +1,6 @@
-// One full shared G-code file (about 45k lines) streamed at 115200 baud with the sim's physical
+// One full shared G-code file (about 45k lines) streamed at 250000 baud with the sim's physical
 // time sped up and a mix of faults; the executed log must equal the file's commands exactly.
+// About a minute and a half: labelled slow.
 
 #include "paths.hpp"
 
@@ -27,7 +28,7 @@ TEST(StreamE2eFull, FandiskUnderMixedFaults) {
   const fs::path link = dir.path() / "printer", log = dir.path() / "sim.log", out = dir.path() / "sim.out";
   std::string pid_text;
   run_command(cli_path().string() + " sim --link " + link.string() + " --log " + log.string() +
-                  " --baud 0 --speed 1000 --advanced-ok --seed 3 --faults corrupt=0.01,drop-ok=0.002,dup-ok=0.002,"
+                  " --baud 250000 --speed 1000 --advanced-ok --seed 3 --faults corrupt=0.01,drop-ok=0.002,dup-ok=0.002,"
                   "spurious-resend=0.002,close-at=20000 >" + out.string() + " 2>/dev/null & echo $!",
               &pid_text);
   const int pid = std::stoi(pid_text);

@@ -143,7 +143,12 @@ class FakeFirmware : public sp::Transport {
       silent_ = true;
       return;
     }
-    if (!drop_ok_of.count(n)) ok(n);
+    if (drop_ok_of.count(n)) {
+    } else if (command == "M105") {
+      say("ok T:20.0 /0.0 B:20.0 /0.0 @:0 B@:0");  // M105's answer carries the report, no ADVANCED_OK fields
+    } else {
+      ok(n);
+    }
     if (auto it = emit_after.find(n); it != emit_after.end()) say(it->second);
     if (n == silent_after) silent_ = true;
   }

@@ -105,7 +105,13 @@ class Link {
   struct InFlight {
     std::int64_t number;
     std::uint64_t rewind;
+    std::uint64_t sequence;           // counts every write
     Clock::time_point long_deadline;  // set for long commands: the answer may take until then
+  };
+  // A written M105: its answer (`ok T:...`) is the one plain `ok` that names its line.
+  struct Probe {
+    std::int64_t number;
+    std::uint64_t sequence;
   };
 
   Error write_line(std::int64_t number, const std::string& command);
@@ -114,6 +120,8 @@ class Link {
   Error handle(const Response& response);
   Error handle_resend(std::int64_t line, ErrorKind cause);
   void handle_ok(const Response& response);
+  void handle_probe_answer();
+  bool needs_fence() const;
   void answered(std::deque<InFlight>::iterator through);
   void forget_in_flight();
   Error check_timeout();
@@ -135,6 +143,9 @@ class Link {
   std::int64_t resend_cursor_ = 0;  // next history line to write again; == next_number_ when none
   std::int64_t last_written_ = -1;  // highest number written since the last rewind
   std::deque<InFlight> in_flight_;  // written lines whose `ok` has not arrived, in write order
+  std::uint64_t writes_ = 0;
+  std::deque<Probe> probes_;        // written M105s not answered yet
+  std::uint64_t executed_through_ = 0;  // every write up to this sequence number has been executed
   std::uint64_t rewinds_ = 0;
   std::int64_t rewind_line_ = -1;   // the line the last acted-on resend asked for
   // Requests for rewind_line_ that lines written before that rewind may still cause (each such
