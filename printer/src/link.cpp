@@ -193,9 +193,11 @@ Error Link::handle_resend(std::int64_t line, ErrorKind cause) {
   ++stats_.resends_acted;
   // The firmware took every line before `line` and will refuse every written line from `line` on
   // (silently those its receive-buffer flush dropped): only the older ones still get an `ok`.
+  // Any line written so far may still be refused once, with a request for `line`: those from
+  // `line` on, and copies of lines the firmware had taken already (after a spurious request).
+  stale_resends_possible_ = static_cast<int>(in_flight_.size());
   const auto refused = std::stable_partition(in_flight_.begin(), in_flight_.end(),
                                              [&](const InFlight& f) { return f.number < line; });
-  stale_resends_possible_ = static_cast<int>(std::distance(refused, in_flight_.end()));
   in_flight_.erase(refused, in_flight_.end());
   std::erase_if(probes_, [&](const Probe& p) { return p.number >= line; });
   ++rewinds_;

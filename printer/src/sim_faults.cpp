@@ -134,7 +134,7 @@ std::string sim_faults_help() {
          "                     error, Resend)\n"
          "  drop-ok=P          an `ok` is lost\n"
          "  dup-ok=P           an `ok` arrives twice\n"
-         "  spurious-resend=P  `Resend: N` for a line N just accepted\n"
+         "  spurious-resend=P  an intact line N refused with only `Resend: N` and `ok`\n"
          "  busy=P[:S]         before a command, the firmware stalls S seconds (default 3) sending\n"
          "                     `echo:busy: processing`\n"
          "  slow=P[:S]         an `ok` (and what follows it) is held back S seconds (default 1.5)\n"

@@ -436,11 +436,13 @@ void SimPrinter::process_line(std::string line) {
   }
   Command command{command_of_line(line), std::nullopt};
   if (numbered) {
+    // A spurious request refuses an intact line: no Error line and no flush, so the lines behind
+    // it meet the line-number check. The firmware stays consistent (it asks for what it lacks).
+    if (command.text.find("M110") == std::string::npos &&
+        dice_.roll(SimFaultKind::spurious_resend, config_.faults.spurious_resend))
+      return request_resend(number);
     last_line_ = number;
     command.number = number;
-    if (dice_.roll(SimFaultKind::spurious_resend, config_.faults.spurious_resend) &&
-        command.text.find("M110") == std::string::npos)
-      request_resend(number);
   }
   if (command.text.empty()) return;
   ring_.push_back(std::move(command));

@@ -244,7 +244,7 @@ std::vector<FaultCase> fault_cases() {
                              "slow=0.002:0.3,close-at=700"})
     for (const bool advanced : {false, true}) cases.push_back({faults, advanced});
   // busy: one stall longer than Marlin's 2 s keepalive, so `busy:` lines must extend the timeout.
-  for (const char* faults : {"busy=0.002:2.5", "slow=0.005:0.3", "wait=0.2", "close-at=500", "hang-at=700:1.2"})
+  for (const char* faults : {"busy=0.002:2.2", "slow=0.005:0.3", "wait=0.2", "close-at=500", "hang-at=700:1.2"})
     cases.push_back({faults, false});
   return cases;
 }

@@ -464,7 +464,7 @@ TEST(SimFaults, DuplicatedOks) {
   EXPECT_LT(h.count("ok"), 145u);
 }
 
-TEST(SimFaults, SpuriousResendOfAnAcceptedLineIsHarmless) {
+TEST(SimFaults, SpuriousResendRefusesAnIntactLineWithoutAnError) {
   Harness h(with_faults("spurious-resend=0.2"));
   const auto commands = moves(100);
   ASSERT_TRUE(stream(h, commands));

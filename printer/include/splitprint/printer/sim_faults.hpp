@@ -26,7 +26,7 @@ struct SimFaults {
   double corrupt = 0;          // per numbered line received: one byte flipped before the checks
   double drop_ok = 0;          // per `ok`: not sent
   double dup_ok = 0;           // per `ok`: sent twice
-  double spurious_resend = 0;  // per numbered line accepted: `Resend:` for that very line
+  double spurious_resend = 0;  // per intact numbered line: refused with `Resend:` + `ok`, no Error line
   double busy = 0;             // per command executed: the firmware stalls first, sending busy messages
   double busy_seconds = 3;
   double slow = 0;             // per `ok`: the answer (and what follows) is held back
