@@ -61,6 +61,19 @@ double OverhangScreen::violation_lower_bound(const Vec3& d) { return lower_bound
 double OverhangScreen::full_violation_lower_bound(const Vec3& d) { return lower_bound(d, false); }
 
 double OverhangScreen::lower_bound(const Vec3& d, bool stop_early) {
+  // First the face that ruled out the last direction, judged by its own extent along d (the bed is
+  // no higher than its lowest corner), which needs no pass over the vertices: in strict mode this
+  // alone rules out most directions.
+  if (stop_early && witness_ < faces_.size()) {
+    const Face& face = faces_[witness_];
+    if (face.unit_normal.dot(d) < cos_limit_) {
+      const auto& c = face.corner;
+      const double h0 = d.dot(points_[static_cast<std::size_t>(c[0])]);
+      const double h1 = d.dot(points_[static_cast<std::size_t>(c[1])]);
+      const double h2 = d.dot(points_[static_cast<std::size_t>(c[2])]);
+      if (std::max({h0, h1, h2}) - std::min({h0, h1, h2}) > judged_above_ && rules_out(face.area)) return face.area;
+    }
+  }
   double lowest = std::numeric_limits<double>::infinity();
   for (const Vec3& p : points_) lowest = std::min(lowest, d.dot(p));
   const double judged_from = lowest + judged_above_;

@@ -51,9 +51,10 @@ struct PlanarRegion {
 // Planar regions that can serve as bases (§4.1: adjacent planes within θcrit, no neighbouring face
 // below), in the randomised area order u_i^(a_max/a_i), largest first.
 std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng);
-// Its two steps: the regions that can serve as bases (in a fixed order), and the randomised order.
+// Its two steps: the regions that can serve as bases (in a fixed order), and the randomised order
+// (indices into them, first to try first).
 std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext& ctx);
-std::vector<PlanarRegion> randomised_area_order(std::vector<PlanarRegion> bases, Rng& rng);
+std::vector<std::size_t> randomised_area_order(const std::vector<PlanarRegion>& bases, Rng& rng);
 
 // Priority-queue growth (§4.1 step 1 and Algorithm 2's PRINTABLEPART): starting from `seeds`, visit
 // faces in order of height along `direction` above `reference`, while they are printable from it.

@@ -127,7 +127,7 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
   return bases;
 }
 
-std::vector<PlanarRegion> randomised_area_order(std::vector<PlanarRegion> bases, Rng& rng) {
+std::vector<std::size_t> randomised_area_order(const std::vector<PlanarRegion>& bases, Rng& rng) {
   // Sort by u^(a_max/a), compared through its logarithm.
   double a_max = 0.0;
   for (const auto& b : bases) a_max = std::max(a_max, b.area);
@@ -141,14 +141,18 @@ std::vector<PlanarRegion> randomised_area_order(std::vector<PlanarRegion> bases,
   std::sort(keys.begin(), keys.end(), [](const auto& x, const auto& y) {
     return x.first != y.first ? x.first > y.first : x.second < y.second;
   });
-  std::vector<PlanarRegion> ordered;
-  ordered.reserve(bases.size());
-  for (const auto& [key, i] : keys) ordered.push_back(std::move(bases[i]));
-  return ordered;
+  std::vector<std::size_t> order;
+  order.reserve(keys.size());
+  for (const auto& key : keys) order.push_back(key.second);
+  return order;
 }
 
 std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng) {
-  return randomised_area_order(usable_bases(part, ctx), rng);
+  std::vector<PlanarRegion> bases = usable_bases(part, ctx);
+  std::vector<PlanarRegion> ordered;
+  ordered.reserve(bases.size());
+  for (std::size_t i : randomised_area_order(bases, rng)) ordered.push_back(std::move(bases[i]));
+  return ordered;
 }
 
 Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,

@@ -114,14 +114,34 @@ CutProposal random_plane(const Mesh& mesh, Rng& rng) {
   return proposal;
 }
 
-// The primitives of one piece not yet used at one recursion level (each is popped once there).
+// The primitives of one piece not yet used at one recursion level (indices into the piece's lists,
+// each popped once there, from the back).
 struct LevelPrimitives {
-  std::vector<PlanarRegion> bases;
-  std::vector<Tip> tips;
-  std::vector<TJunction> junctions;
+  std::vector<std::size_t> bases;
+  std::vector<std::size_t> tips;
+  std::vector<std::size_t> junctions;
   bool tips_detected = false;
   bool junctions_detected = false;
 };
+
+// The cached extraction of primitive i, computed on first use.
+template <typename Compute>
+const std::optional<CutProposal>& extraction(std::vector<Node::Extraction>& cache, std::size_t i, Compute compute) {
+  Node::Extraction& e = cache[i];
+  if (!e.done) {
+    e.proposal = compute();
+    e.done = true;
+  }
+  return e.proposal;
+}
+
+// Indices 0..n-1 in random order.
+std::vector<std::size_t> shuffled_indices(std::size_t n, Rng& rng) {
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  return order;
+}
 
 class Search {
  public:
@@ -152,7 +172,10 @@ class Search {
     if (index == parts.size()) return;
     const NodePtr part = parts[index];
     LevelPrimitives primitives;
-    if (!part->primitives.bases) part->primitives.bases = usable_bases(part->mesh, settings_.ctx);
+    if (!part->primitives.bases) {
+      part->primitives.bases = usable_bases(part->mesh, settings_.ctx);
+      part->primitives.base_extractions.resize(part->primitives.bases->size());
+    }
     primitives.bases = randomised_area_order(*part->primitives.bases, rng_);
     std::reverse(primitives.bases.begin(), primitives.bases.end());  // pop from the back, largest first
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
@@ -197,35 +220,44 @@ class Search {
     const SearchParameters& p = settings_.params;
     const double r = uniform(rng_);
     std::optional<CutProposal> proposal;
+    Node::Primitives& known = part.primitives;
     if (r < p.p_base) {
       while (!proposal && !primitives.bases.empty()) {
-        const PlanarRegion base = std::move(primitives.bases.back());
+        const std::size_t i = primitives.bases.back();
         primitives.bases.pop_back();
-        proposal = extract_base(part.mesh, base, settings_.ctx);
+        proposal = extraction(known.base_extractions, i,
+                              [&] { return extract_base(part.mesh, (*known.bases)[i], settings_.ctx); });
       }
     } else if (r < p.p_base + p.p_tip) {
       if (!primitives.tips_detected) {
-        if (!part.primitives.tips) part.primitives.tips = detect_tips(part.mesh, settings_.ctx);
-        primitives.tips = *part.primitives.tips;
-        std::shuffle(primitives.tips.begin(), primitives.tips.end(), rng_);
+        if (!known.tips) {
+          known.tips = detect_tips(part.mesh, settings_.ctx);
+          known.tip_extractions.resize(known.tips->size());
+        }
+        primitives.tips = shuffled_indices(known.tips->size(), rng_);
         primitives.tips_detected = true;
       }
       while (!proposal && !primitives.tips.empty()) {
-        const Tip tip = primitives.tips.back();
+        const std::size_t i = primitives.tips.back();
         primitives.tips.pop_back();
-        proposal = extract_tip(part.mesh, tip, settings_.ctx, rng_);
+        proposal = extraction(known.tip_extractions, i,
+                              [&] { return extract_tip(part.mesh, (*known.tips)[i], settings_.ctx, rng_); });
       }
     } else if (r < p.p_base + p.p_tip + p.p_t_junction) {
       if (!primitives.junctions_detected) {
-        if (!part.primitives.junctions) part.primitives.junctions = detect_t_junctions(part.mesh, settings_.ctx);
-        primitives.junctions = *part.primitives.junctions;
-        std::shuffle(primitives.junctions.begin(), primitives.junctions.end(), rng_);
+        if (!known.junctions) {
+          known.junctions = detect_t_junctions(part.mesh, settings_.ctx);
+          known.junction_splits.resize(known.junctions->size());
+        }
+        primitives.junctions = shuffled_indices(known.junctions->size(), rng_);
         primitives.junctions_detected = true;
       }
       while (!proposal && !primitives.junctions.empty()) {
-        const TJunction junction = primitives.junctions.back();
+        const std::size_t i = primitives.junctions.back();
         primitives.junctions.pop_back();
-        proposal = split_t_junction(part.mesh, junction, settings_.ctx, rng_);
+        proposal = extraction(known.junction_splits, i, [&] {
+          return split_t_junction(part.mesh, (*known.junctions)[i], settings_.ctx, rng_);
+        });
       }
     }
     return proposal ? *proposal : random_plane(part.mesh, rng_);

@@ -26,13 +26,20 @@ struct Node {
   int extracted_side = 0;               // +1/-1: the extracted piece of that cut; 0: a remainder
   int sibling_count = 0;                // pieces that cut made (this one included)
   bool printable() const { return build_direction.has_value(); }
-  // The piece's primitives that depend on its mesh alone, found on first use: a piece stays in the
-  // search for many cuts and every restart begins at the input's pieces. Each search thread has
-  // its own copies of those, so nothing here is shared between threads.
+  // The piece's primitives and what each one extracts, found on first use: a piece stays in the
+  // search for many cuts and every restart begins at the input's pieces, so the same extraction is
+  // asked for again and again (a tip's is computed once per piece, with the random cap normals of
+  // its first computation). Each search thread has its own copies of the input's pieces, so nothing
+  // here is shared between threads.
+  struct Extraction {
+    bool done = false;
+    std::optional<CutProposal> proposal;
+  };
   struct Primitives {
     std::optional<std::vector<PlanarRegion>> bases;  // usable_bases, before the randomised order
     std::optional<std::vector<Tip>> tips;
     std::optional<std::vector<TJunction>> junctions;
+    std::vector<Extraction> base_extractions, tip_extractions, junction_splits;  // by index
   };
   mutable Primitives primitives;
 };
