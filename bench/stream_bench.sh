@@ -33,9 +33,10 @@ PY
 
 start_sim() {  # start_sim NAME SIM-ARGS...
   local name=$1; shift
-  "$bin" sim --link "$work/$name.tty" --baud 115200 --speed 1000 "$@" >"$work/$name.out" 2>/dev/null &
+  "$bin" sim --link "$work/$name.tty" --baud 115200 --speed 1000 "$@" >"$work/$name.out" 2>"$work/$name.err" &
   sim_pid=$!
   for _ in $(seq 100); do [ -s "$work/$name.out" ] && break; sleep 0.05; done
+  [ -s "$work/$name.out" ] || { echo "splitprint sim did not start: $(cat "$work/$name.err")" >&2; exit 1; }
 }
 stop_sim() { kill -INT "$sim_pid" 2>/dev/null || true; wait "$sim_pid" 2>/dev/null || true; }
 
@@ -64,9 +65,10 @@ splitprint_run "splitprint, ADVANCED_OK" "--advanced-ok" ""
 splitprint_run "splitprint, ADVANCED_OK, 1% corrupt" "--advanced-ok --faults corrupt=0.01" ""
 splitprint_run "splitprint, plain ok, 1% corrupt" "--faults corrupt=0.01" "--buffer 4"
 if command -v printcore >/dev/null; then
-  start_sim printcore ""
+  start_sim printcore
   t0=$(date +%s.%N)
-  /usr/bin/python3 "$(command -v printcore)" -b 115200 -s "$work/printcore.tty" "$work/job.gcode" >/dev/null 2>&1 || true
+  /usr/bin/python3 "$(command -v printcore)" -b 115200 -s "$work/printcore.tty" "$work/job.gcode" \
+    >"$work/printcore.log" 2>&1 </dev/null || { echo "printcore failed:" >&2; tail -c 2000 "$work/printcore.log" >&2; }
   t1=$(date +%s.%N)
   stop_sim
   row "printcore (printrun), plain ok" "$(echo "$t1 - $t0" | bc)"
