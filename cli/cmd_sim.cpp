@@ -30,7 +30,8 @@ struct SimOptions {
 
 volatile std::sig_atomic_t stop_requested = 0;
 
-extern "C" void request_stop(int) { stop_requested = 1; }
+// A C-linkage name is global even inside an unnamed namespace: keep it unique to this command.
+extern "C" void sim_stop_on_signal(int) { stop_requested = 1; }
 
 void run_sim(const SimOptions& o) {
   printer::SimConfig config;
@@ -53,8 +54,8 @@ void run_sim(const SimOptions& o) {
   auto pty = printer::SimPty::open(o.link.empty() ? std::nullopt : std::optional<std::filesystem::path>(o.link));
   if (!pty) throw CommandFailed(pty.error().message, 2);
 
-  std::signal(SIGINT, request_stop);
-  std::signal(SIGTERM, request_stop);
+  std::signal(SIGINT, sim_stop_on_signal);
+  std::signal(SIGTERM, sim_stop_on_signal);
   std::signal(SIGPIPE, SIG_IGN);
 
   // The first line of stdout is the port to open; it is printed once the port (and the link) exist,
