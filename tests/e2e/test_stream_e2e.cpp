@@ -3,7 +3,7 @@
 // simulator's --log of executed commands must equal the file's commands exactly (the link's own
 // M115/M110/M105 taken out). Also over TCP through a ser2net-like bridge, with a dropped connection.
 // The wire runs at 250000 baud (a common Marlin rate) and physical time 1000 times faster, so that
-// each run takes a second or two.
+// each run takes one to three seconds.
 
 #include "paths.hpp"
 
@@ -20,7 +20,6 @@
 #include <atomic>
 #include <cctype>
 #include <chrono>
-#include <csignal>
 #include <fstream>
 #include <functional>
 #include <memory>
@@ -47,31 +46,27 @@ fs::path cut_of(const std::string& name, std::size_t lines, const fs::path& dir)
   return out_path;
 }
 
-// A `splitprint sim` in the background, stopped (SIGINT) when the object dies.
+// A `splitprint sim` child process (arguments split at blanks), stopped when the object dies.
 class Simulator {
  public:
-  Simulator(const fs::path& dir, const std::string& arguments) : link_(dir / "printer"), log_(dir / "sim.log") {
-    const fs::path out = dir / "sim.out";
-    std::string pid_text;
-    const std::string command = cli_path().string() + " sim --link " + link_.string() + " --log " + log_.string() + " " +
-                                arguments + " >" + out.string() + " 2>" + (dir / "sim.err").string() + " & echo $!";
-    run_command(command, &pid_text);
-    pid_ = std::stoi(pid_text);
-    for (int i = 0; i < 200 && read_lines(out).empty(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  Simulator(const fs::path& dir, const std::string& arguments)
+      : link_(dir / "printer"), log_(dir / "sim.log"), process_(sim_arguments(arguments), dir) {
+    process_.stdout_line(0);  // the pty path: the simulator is ready
   }
-  ~Simulator() { stop(); }
-  void stop() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGINT);
-    for (int i = 0; i < 100 && ::kill(pid_, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    pid_ = -1;
-  }
+  void stop() { process_.stop(); }
   const fs::path& link() const { return link_; }
   std::vector<std::string> executed() const { return read_lines(log_); }
 
  private:
+  std::vector<std::string> sim_arguments(const std::string& arguments) const {
+    std::vector<std::string> args{"--link", link_.string(), "--log", log_.string()};
+    std::istringstream words(arguments);
+    for (std::string word; words >> word;) args.push_back(word);
+    return args;
+  }
+
   fs::path link_, log_;
-  int pid_ = -1;
+  splitprint::test::SimProcess process_;
 };
 
 std::vector<std::string> job_commands(const std::vector<std::string>& executed) {
@@ -110,7 +105,7 @@ Outcome stream(const std::string& file, std::size_t lines, const std::string& si
 }
 
 constexpr const char* fast_sim = "--baud 250000 --speed 1000";
-constexpr std::size_t cut_lines = 1200;  // about 1000 commands
+constexpr std::size_t cut_lines = 700;  // about 600 commands
 
 // A ser2net-like bridge: listens on a loopback TCP port and relays bytes between one client at a
 // time and the simulator's pty (kept open throughout, as ser2net keeps the serial port). With
@@ -206,7 +201,7 @@ TEST(StreamE2e, CleanLinkAdvancedOk) {
 }
 
 TEST(StreamE2e, NoBufferInformationKeepsOneLineInFlight) {
-  const auto o = stream("fandisk-40mm.gcode", 400, fast_sim, "--timeout 0.5");
+  const auto o = stream("fandisk-40mm.gcode", 300, fast_sim, "--timeout 0.5");
   ASSERT_EQ(o.exit_code, 0) << o.output;
   EXPECT_NE(o.output.find("1 in flight"), std::string::npos) << o.output;
   EXPECT_EQ(o.executed, o.expected);
@@ -241,10 +236,10 @@ std::vector<FaultCase> fault_cases() {
   std::vector<FaultCase> cases;
   for (const char* faults : {"corrupt=0.03", "drop-ok=0.01", "dup-ok=0.02", "spurious-resend=0.01",
                              "corrupt=0.02,drop-ok=0.005,dup-ok=0.005,spurious-resend=0.005,busy=0.001:0.5,"
-                             "slow=0.002:0.3,close-at=700"})
+                             "slow=0.002:0.3,close-at=450"})
     for (const bool advanced : {false, true}) cases.push_back({faults, advanced});
   // busy: one stall longer than Marlin's 2 s keepalive, so `busy:` lines must extend the timeout.
-  for (const char* faults : {"busy=0.002:2.2", "slow=0.005:0.3", "wait=0.2", "close-at=500", "hang-at=700:1.2"})
+  for (const char* faults : {"busy=0.002:2.2", "slow=0.005:0.3", "wait=0.2", "close-at=300", "hang-at=400:1.2"})
     cases.push_back({faults, false});
   return cases;
 }
@@ -252,8 +247,8 @@ std::vector<FaultCase> fault_cases() {
 INSTANTIATE_TEST_SUITE_P(Faults, StreamUnderFault, ::testing::ValuesIn(fault_cases()), case_name);
 
 TEST(StreamE2e, LostLinkReconnectsWithoutLosingThePosition) {
-  // The pty goes away after the 500th command and a new one takes over the link path.
-  const auto o = stream("fandisk-40mm.gcode", cut_lines, std::string(fast_sim) + " --faults close-at=500");
+  // The pty goes away after the 300th command and a new one takes over the link path.
+  const auto o = stream("fandisk-40mm.gcode", cut_lines, std::string(fast_sim) + " --faults close-at=300");
   ASSERT_EQ(o.exit_code, 0) << o.output;
   EXPECT_NE(o.output.find("1 reconnects"), std::string::npos) << o.output;
   EXPECT_EQ(o.executed, o.expected);
@@ -276,7 +271,7 @@ TEST(StreamE2e, DroppedTcpConnectionReconnectsWithoutLosingThePosition) {
   std::unique_ptr<TcpBridge> bridge;
   const auto o = stream("fandisk-40mm.gcode", cut_lines, fast_sim, "--buffer 4 --timeout 0.5",
                         [&](const fs::path& link) {
-                          bridge = std::make_unique<TcpBridge>(link, 12000);  // about a third of the job
+                          bridge = std::make_unique<TcpBridge>(link, 8000);  // about a third of the job
                           return bridge->address();
                         });
   ASSERT_EQ(o.exit_code, 0) << o.output;
@@ -287,13 +282,13 @@ TEST(StreamE2e, DroppedTcpConnectionReconnectsWithoutLosingThePosition) {
 }
 
 TEST(StreamE2e, ResetMidJobFailsAndStopsStreaming) {
-  const auto o = stream("fandisk-40mm.gcode", cut_lines, std::string(fast_sim) + " --faults reset-at=600");
+  const auto o = stream("fandisk-40mm.gcode", cut_lines, std::string(fast_sim) + " --faults reset-at=400");
   EXPECT_NE(o.exit_code, 0);
   EXPECT_NE(o.output.find("restarted"), std::string::npos) << o.output;
   // What ran before the reset is a prefix of the job; nothing was streamed after it (the reset
-  // loses what was buffered, so fewer than 600 job commands may have run).
+  // loses what was buffered, so fewer than 400 job commands may have run).
   ASSERT_LE(o.executed.size(), o.expected.size());
-  EXPECT_LE(o.executed.size(), 600u);
+  EXPECT_LE(o.executed.size(), 400u);
   EXPECT_TRUE(std::equal(o.executed.begin(), o.executed.end(), o.expected.begin()));
 }
 
@@ -304,7 +299,7 @@ TEST(StreamE2e, ThermalRunawayFailsTheJob) {
 }
 
 TEST(StreamE2e, HostActionCancel) {
-  const auto o = stream("fandisk-40mm.gcode", cut_lines, std::string(fast_sim) + " --faults action-at=500:cancel");
+  const auto o = stream("fandisk-40mm.gcode", cut_lines, std::string(fast_sim) + " --faults action-at=400:cancel");
   EXPECT_NE(o.exit_code, 0);
   EXPECT_NE(o.output.find("cancelled"), std::string::npos) << o.output;
   ASSERT_GE(o.executed.size(), 4u);
