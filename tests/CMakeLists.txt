@@ -52,6 +52,6 @@ splitprint_test(test_stream_e2e e2e/test_stream_e2e.cpp LIBS splitprint::printer
 splitprint_test(test_stream_e2e_full e2e/test_stream_e2e_full.cpp SLOW LIBS splitprint::printer)
 splitprint_test(test_sim_pty e2e/test_sim_pty.cpp LIBS splitprint::printer)
 splitprint_test(test_printcore_interop e2e/test_printcore_interop.cpp LIBS splitprint::printer)
-splitprint_test(test_partition_models core/test_partition_models.cpp WIP)
+splitprint_test(test_partition_models core/test_partition_models.cpp SLOW)
 splitprint_test(test_prepare_job printer/test_prepare_job.cpp LIBS splitprint::printer nlohmann_json::nlohmann_json)
 splitprint_test(test_cmd_prepare cli/test_cmd_prepare.cpp LIBS nlohmann_json::nlohmann_json)

@@ -34,8 +34,11 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
                               " --seed 1 --out " + out.string();
   ASSERT_EQ(test::run_command(command, &output), 0) << output;
 
-  // Our own properties, on the parts as written.
+  // Our own properties, on the parts as written, judged with the whole model's numerical
+  // tolerances as verify-partition judges them.
   Mesh input = load_mesh(out / "preview.ply").mesh;
+  PrintabilityTolerance tolerance = PrintabilityTolerance::strict();
+  tolerance.length_scale = bounding_box(input).diagonal();
   double total = 0.0;
   for (int i = 0;; ++i) {
     char name[32];
@@ -44,7 +47,7 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
     const LoadedMesh part = load_mesh(out / name);
     EXPECT_TRUE(part.report.ok()) << name;
     EXPECT_NEAR(bounding_box(part.mesh).min.z(), 0.0, 1e-4) << name;
-    EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta).printable) << name;
+    EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta, tolerance).printable) << name;
     EXPECT_TRUE(fits_build_volume(part.mesh, BuildVolume{})) << name;
     total += signed_volume(part.mesh);
   }

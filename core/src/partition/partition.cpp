@@ -25,6 +25,9 @@ namespace splitprint::core {
 namespace {
 
 constexpr double kRetractionMm = 2.0;
+// The search judges pieces this much stricter than θcrit: its rotations put limiting faces exactly
+// at its angle, and a part written as float32 STL must still pass at θcrit itself.
+constexpr double kAngleMarginDeg = 0.01;
 
 // The input's connected components: a plane below the whole mesh leaves every component above it.
 std::vector<Mesh> components(const Mesh& mesh) {
@@ -173,7 +176,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   const double size = bounding_box(mesh).longest_side();
 
   partition::SearchSettings base_settings;
-  base_settings.ctx.theta_crit_deg = theta;
+  base_settings.ctx.theta_crit_deg = theta - kAngleMarginDeg;
   base_settings.ctx.model_size = size;
   base_settings.ctx.tolerance =
       options.paper_tolerance ? PrintabilityTolerance::paper(size) : PrintabilityTolerance::strict();
