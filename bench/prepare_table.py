@@ -75,10 +75,13 @@ def main():
                    "--out", str(job_dir), "--threads", str(args.threads)]
         print("+ " + " ".join(command), file=sys.stderr)
         start = time.monotonic()
+        child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
-            run = subprocess.run(command, capture_output=True, text=True, timeout=args.timeout)
-            failure = None if run.returncode == 0 else (run.stderr.strip().splitlines() or ["exit " + str(run.returncode)])[-1]
+            _, stderr = child.communicate(timeout=args.timeout)
+            failure = None if child.returncode == 0 else (stderr.strip().splitlines() or ["exit " + str(child.returncode)])[-1]
         except subprocess.TimeoutExpired:
+            child.terminate()  # prepare cancels and removes its temporary folder
+            child.communicate(timeout=120)
             failure = f"no job within {args.timeout:.0f} s"
         wall = time.monotonic() - start
         if failure:

@@ -9,12 +9,17 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 
 namespace splitprint::cli {
 namespace {
+
+// SIGINT/SIGTERM cancel the job through its progress callback, so its temporary folder is removed.
+volatile std::sig_atomic_t stop_requested = 0;
+extern "C" void request_stop(int) { stop_requested = 1; }
 
 struct PrepareCommand {
   ModelOptions model;
@@ -33,6 +38,7 @@ int exit_code_for(const std::error_code& code) {
   if (code == PrepareErrc::no_partition) return 4;  // as `splitprint partition`
   if (code == PrepareErrc::invalid_mesh) return 3;
   if (code == PrepareErrc::unwritable) return 2;
+  if (code == PrepareErrc::cancelled) return 130;
   return 1;
 }
 
@@ -79,8 +85,11 @@ void run(const PrepareCommand& command) {
   options.threads = command.threads;
   options.gap = command.gap;
   options.compare_supported = !command.no_supported;
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
   auto last_report = std::chrono::steady_clock::now();
   options.progress = [&](double fraction, std::string_view stage) {
+    if (stop_requested) return false;
     const auto now = std::chrono::steady_clock::now();
     if (now - last_report >= std::chrono::seconds(1)) {
       std::cerr << "splitprint: prepare: " << static_cast<int>(100.0 * fraction) << "%, " << stage << "\n";

@@ -166,6 +166,8 @@ constexpr double min_base_thickness = 1.5;
 // partition left behind: nothing a printer could make); a larger one is an error.
 constexpr double max_skipped_volume_mm3 = 1.0;
 
+}  // namespace
+
 std::optional<double> base_trim(const core::Mesh& mesh, const PrinterProfile& profile) {
   const double first_layer_middle = profile.layer_height / 2.0;
   const double extrusion_width = 1.125 * profile.nozzle_diameter;  // PrusaSlicer's default
@@ -179,6 +181,8 @@ std::optional<double> base_trim(const core::Mesh& mesh, const PrinterProfile& pr
   }
   return std::nullopt;
 }
+
+namespace {
 
 // The part with its lowest `trim` mm cut away, lowered back onto the bed (it may fall apart into
 // several pieces, one per foot).

@@ -3,6 +3,8 @@
 
 #include <splitprint/printer/prepare_job.hpp>
 
+#include <splitprint/core/partition.hpp>
+
 #include "paths.hpp"
 #include "shapes.hpp"
 
@@ -95,19 +97,38 @@ TEST_F(PrepareJob, JackIsCutAndEveryPlateIsSupportFree) {
   EXPECT_EQ(json["supported"]["plates"], 1);
 }
 
-// The jack stands on a corner (every face then leans by 54.7°, within θcrit): a point has no first
-// layer, so its base is trimmed until the slicer has something to extrude.
-TEST_F(PrepareJob, PartOnACornerIsTrimmedToAFirstLayer) {
-  PrepareOptions options = small_job("jack");
-  options.compare_supported = false;
-  const auto job = prepare_job(test::jack(25), mk3s(), dir_.path() / "job", options);
-  ASSERT_TRUE(job) << job.error().message;
-  ASSERT_EQ(job->parts.size(), 1u);
-  EXPECT_GT(job->parts[0].base_trim_mm, 0.0);
-  EXPECT_LT(job->parts[0].base_trim_mm, 2.0);
-  EXPECT_TRUE(job->support_free);
-  EXPECT_FALSE(job->supported);
-  EXPECT_FALSE(fs::exists(dir_.path() / "job" / "supported.gcode"));
+core::Mesh posed(const core::Mesh& mesh, const core::Vec3& build_direction) {
+  const Eigen::Matrix4d pose = core::print_pose(mesh, build_direction.normalized(), {250, 210, 210});
+  core::Mesh out = mesh;
+  core::transform(out, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
+  return out;
+}
+
+TEST(BaseTrim, FlatBaseNeedsNone) {
+  const auto trim = base_trim(test::box(10, 10, 10), mk3s());
+  ASSERT_TRUE(trim);
+  EXPECT_EQ(*trim, 0.0);
+}
+
+// The jack on a corner (every face then leans by 54.7°): a point has no first layer, so the base
+// is cut until the section is 1.5 beads thick; its radius grows by about a millimetre per mm.
+TEST(BaseTrim, PartOnACornerIsTrimmedToAFirstLayer) {
+  const auto trim = base_trim(posed(test::jack(25), {1, 1, 1}), mk3s());
+  ASSERT_TRUE(trim);
+  EXPECT_GT(*trim, 0.2);
+  EXPECT_LT(*trim, 2.0);
+}
+
+// An upward spike stands on its base; a downward one on its tip needs its point cut off.
+TEST(BaseTrim, ConeTipIsTrimmedAndSliverIsHopeless) {
+  const auto on_base = base_trim(test::upward_cone(5, 10, 48), mk3s());
+  ASSERT_TRUE(on_base);
+  EXPECT_EQ(*on_base, 0.0);
+  const auto on_tip = base_trim(test::downward_cone(5, 10, 48), mk3s());
+  ASSERT_TRUE(on_tip);
+  EXPECT_GT(*on_tip, 0.5);
+  // A 0.3 mm thin plate standing on its edge never gets thick enough.
+  EXPECT_FALSE(base_trim(posed(test::box(10, 0.3, 10), {0, 0, 1}), mk3s()));
 }
 
 TEST_F(PrepareJob, SlicerFailureLeavesNoFolder) {

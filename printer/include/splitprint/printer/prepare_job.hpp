@@ -120,6 +120,11 @@ struct PreparedJob {
   std::optional<SupportedBaseline> supported;  // when compare_supported
 };
 
+// How much of a part's base (in its print pose, resting on z = 0) must be cut off for the slicer
+// to have a first layer: 0 when its first-layer section is thick enough, nullopt when no trim up to
+// 10 layers makes it so (docs/PREPARE.md, "Bases").
+std::optional<double> base_trim(const core::Mesh& posed, const PrinterProfile& profile);
+
 // `mesh` in millimetres. Writes `out_dir` (replacing an earlier prepare output there, never
 // anything else) only when every step succeeded.
 Result<PreparedJob> prepare_job(const core::Mesh& mesh, const PrinterProfile& profile,
