@@ -505,7 +505,7 @@ Result<PreparedJob> prepare_job(const core::Mesh& mesh, const PrinterProfile& pr
     return failed.error;
   } catch (const core::Cancelled&) {
     fs::remove_all(staged, ec);
-    return prepare_error(PrepareErrc::cancelled, "preparing " + options.source + " was cancelled; nothing written");
+    return prepare_error(PrepareErrc::cancelled, "preparing " + options.source + " was cancelled");
   } catch (const core::InvalidMesh& e) {
     fs::remove_all(staged, ec);
     return prepare_error(PrepareErrc::invalid_mesh, options.source + ": " + e.what());
