@@ -60,9 +60,11 @@ TEST(SimPty, NumberedLinesAreAcknowledgedAndLoggedWithoutNumbers) {
   }
   // A corrupted line: Marlin's error and resend request, then the good line goes through.
   ASSERT_TRUE(write_all(fd, "N51 M400*1\n"));
-  auto lines = read_lines_until(fd, [](const auto& l) { return count_prefix(l, "Resend:") > 0; }, 5s);
+  // As Marlin's flush_and_request_resend, the request comes with a plain `ok` for the refused line.
+  auto lines = read_lines_until(fd, [](const auto& l) { return count_prefix(l, "Resend:") > 0 && has_oks(l, 1); }, 5s);
   EXPECT_EQ(count_prefix(lines, "Error:checksum mismatch, Last Line: 50"), 1u);
   EXPECT_EQ(count_prefix(lines, "Resend: 51"), 1u);
+  EXPECT_EQ(lines.back(), "ok");
   ASSERT_TRUE(write_all(fd, format_numbered_line(51, "M400") + "\n"));
   sent.push_back("M400");
   lines = read_lines_until(fd, [](const auto& l) { return has_oks(l, 1); }, 5s);
