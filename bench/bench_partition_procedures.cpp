@@ -5,17 +5,14 @@
 // Run: build-*/bench/bench_partition_procedures [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
 
+#include "bench_models.hpp"
 #include "partition/procedures.hpp"
 #include "partition/voxel_grid.hpp"
 
 #include <splitprint/core/mesh.hpp>
-#include <splitprint/core/validate.hpp>
 
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
-#include <filesystem>
-#include <map>
 #include <string>
 
 namespace {
@@ -23,28 +20,12 @@ namespace {
 using splitprint::core::Mesh;
 namespace partition = splitprint::core::partition;
 
-constexpr double kModelSize = 150.0;
-
-std::filesystem::path models_dir() {
-  const char* env = std::getenv("SPLITPRINT_SHARED_DIR");
-  return std::filesystem::path(env ? env : SPLITPRINT_SHARED_DIR) / "models";
-}
-
-const Mesh& model(const std::string& relative) {
-  static std::map<std::string, Mesh> cache;
-  auto it = cache.find(relative);
-  if (it == cache.end()) {
-    Mesh mesh = splitprint::core::load_mesh(models_dir() / relative).mesh;
-    splitprint::core::scale_uniform(mesh, kModelSize / splitprint::core::bounding_box(mesh).longest_side());
-    it = cache.emplace(relative, std::move(mesh)).first;
-  }
-  return it->second;
-}
+const Mesh& model(const std::string& relative) { return splitprint::bench::shared_model(relative); }
 
 partition::ProcedureContext context() {
   partition::ProcedureContext ctx;
   ctx.theta_crit_deg = 150.0;
-  ctx.model_size = kModelSize;
+  ctx.model_size = splitprint::bench::kModelSize;
   return ctx;
 }
 

@@ -4,16 +4,14 @@
 // Run: build-*/bench/bench_plane_cut [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
 
+#include "bench_models.hpp"
+
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/mesh.hpp>
 #include <splitprint/core/plane_cut.hpp>
-#include <splitprint/core/validate.hpp>
 
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
-#include <filesystem>
-#include <map>
 #include <string>
 
 namespace {
@@ -22,21 +20,7 @@ using splitprint::core::Mesh;
 using splitprint::core::Plane;
 using splitprint::core::Vec3;
 
-std::filesystem::path models_dir() {
-  const char* env = std::getenv("SPLITPRINT_SHARED_DIR");
-  return std::filesystem::path(env ? env : SPLITPRINT_SHARED_DIR) / "models";
-}
-
-const Mesh& model(const std::string& relative) {
-  static std::map<std::string, Mesh> cache;
-  auto it = cache.find(relative);
-  if (it == cache.end()) {
-    Mesh mesh = splitprint::core::load_mesh(models_dir() / relative).mesh;
-    splitprint::core::scale_uniform(mesh, 150.0 / splitprint::core::bounding_box(mesh).longest_side());
-    it = cache.emplace(relative, std::move(mesh)).first;
-  }
-  return it->second;
-}
+const Mesh& model(const std::string& relative) { return splitprint::bench::shared_model(relative); }
 
 // Planes through the bounding-box centre: 0 x, 1 y, 2 z, 3 oblique; 4 misses the model.
 Plane bench_plane(const Mesh& mesh, int which) {

@@ -2,30 +2,20 @@
 // scaled to 150 mm, with the build direction +z; and the build-direction search on two of them.
 // Run: bench_printability [--benchmark_filter=...]; results are in docs/BENCHMARKS.md.
 
+#include "bench_models.hpp"
+
 #include <splitprint/core/orientation.hpp>
 #include <splitprint/core/printability.hpp>
-#include <splitprint/core/validate.hpp>
 
 #include <benchmark/benchmark.h>
 
-#include <filesystem>
-#include <map>
 #include <string>
 
 namespace {
 
 using namespace splitprint;
 
-const core::Mesh& model(const std::string& relative) {
-  static std::map<std::string, core::Mesh> cache;
-  auto it = cache.find(relative);
-  if (it == cache.end()) {
-    core::Mesh mesh = core::load_mesh(std::filesystem::path(SPLITPRINT_SHARED_DIR) / "models" / relative).mesh;
-    core::scale_uniform(mesh, 150.0 / core::bounding_box(mesh).longest_side());
-    it = cache.emplace(relative, std::move(mesh)).first;
-  }
-  return it->second;
-}
+const core::Mesh& model(const std::string& relative) { return bench::shared_model(relative); }
 
 void check_printable(benchmark::State& state, const std::string& relative, bool paper) {
   const core::Mesh& mesh = model(relative);

@@ -3,7 +3,7 @@
 prints a markdown table from each job.json (docs/PREPARE.md shows the output and the command).
 
 usage: bench/prepare_table.py [--cli build/cli/splitprint] [--profile profiles/prusa-mk3s.json]
-                              [--size 80] [--timeout 900] [--out /tmp/prepare-table] [MODEL ...]
+                              [--size 80] [--theta DEG] [--timeout 900] [--out /tmp/prepare-table] [MODEL ...]
 MODEL is a name in ../shared/models/paper/ (default: homer horse fertility hands tree) or a path.
 """
 
@@ -60,6 +60,7 @@ def main():
     parser.add_argument("--size", type=float, default=80.0, help="longest side in mm (default 80)")
     parser.add_argument("--timeout", type=float, default=900.0, help="seconds per model (default 900)")
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--theta", type=float, help="θcrit in degrees (default: the profile's)")
     parser.add_argument("--out", default="/tmp/prepare-table", help="job folders go here, one per model")
     parser.add_argument("models", nargs="*", default=["homer", "horse", "fertility", "hands", "tree"])
     args = parser.parse_args()
@@ -73,6 +74,8 @@ def main():
         job_dir = out / pathlib.Path(name).stem
         command = [args.cli, "prepare", str(model_path(name)), "--size", str(args.size), "--profile", args.profile,
                    "--out", str(job_dir), "--threads", str(args.threads)]
+        if args.theta:
+            command += ["--theta", f"{args.theta:g}"]
         print("+ " + " ".join(command), file=sys.stderr)
         start = time.monotonic()
         child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -90,7 +93,8 @@ def main():
             lines.append("| " + " | ".join(row(name, json.loads((job_dir / "job.json").read_text()), wall)) + " |")
         print(lines[-1], file=sys.stderr)
     print(f"Partitioned (left) vs. one piece with support in its best orientation (right); longest side "
-          f"{args.size:.0f} mm, profile {pathlib.Path(args.profile).name}.\n")
+          f"{args.size:.0f} mm, profile {pathlib.Path(args.profile).name}"
+          + (f", θcrit {args.theta:g}°" if args.theta else "") + ".\n")
     print("\n".join(lines))
 
 
