@@ -61,7 +61,10 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
 
 INSTANTIATE_TEST_SUITE_P(Shared, PartitionModels,
                          ::testing::Values(ModelCase{"paper/homer.obj", 150, 200}, ModelCase{"cad/bracket.stl", 150, 200},
-                                           ModelCase{"paper/octopus.obj", 150, 300}));
+                                           ModelCase{"paper/octopus.obj", 150, 300},
+                                           // a cut just outside the snapping distance of a vertex
+                                           // used to leave needle triangles here
+                                           ModelCase{"cad/iron1.obj", 150, 200}));
 
 }  // namespace
 }  // namespace splitprint::core

@@ -41,6 +41,31 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   return std::nullopt;
 }
 
+// A plane passing just outside the cut's snapping distance of a vertex leaves needle triangles at
+// the section. Parts must have none (verify-partition calls a face degenerate below a doubled area
+// of 1e-12·L²; this keeps a margin for float32 output), so such a cut counts as failed.
+constexpr double kNeedleArea2 = 1e-10;
+constexpr double kNearPlane = 1e-5;
+
+bool has_needle_at(const CutResult& result, const Plane& plane, double length_scale) {
+  const double needle = kNeedleArea2 * length_scale * length_scale;
+  const double near = kNearPlane * length_scale;
+  for (const auto* side : {&result.above, &result.below}) {
+    for (const Mesh& piece : *side) {
+      for (auto f : piece.faces()) {
+        auto fv = piece.cfv_iter(f);
+        const Vec3& a = piece.point(*fv);
+        const Vec3& b = piece.point(*++fv);
+        const Vec3& c = piece.point(*++fv);
+        const bool touches = std::abs(plane.signed_distance(a)) <= near || std::abs(plane.signed_distance(b)) <= near ||
+                             std::abs(plane.signed_distance(c)) <= near;
+        if (touches && (b - a).cross(c - a).norm() <= needle) return true;
+      }
+    }
+  }
+  return false;
+}
+
 double distance_to_box(const Vec3& p, const BoundingBox& box) {
   return (p - p.cwiseMax(box.min).cwiseMin(box.max)).norm();
 }
@@ -54,6 +79,9 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
   } catch (const InvalidMesh&) {
     return {};  // a degenerate section; the search simply tries something else
   }
+  const double length_scale =
+      settings.ctx.tolerance.length_scale > 0.0 ? settings.ctx.tolerance.length_scale : settings.ctx.model_size;
+  if (has_needle_at(result, proposal.plane, length_scale)) return {};
   std::vector<Mesh>& extracted_side = proposal.extracted_side > 0 ? result.above : result.below;
   std::vector<Mesh>& other_side = proposal.extracted_side > 0 ? result.below : result.above;
   const std::size_t count = result.above.size() + result.below.size();
