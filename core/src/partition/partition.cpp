@@ -235,7 +235,6 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   for (auto& search : searches) {
     try {
       outcomes.push_back(search.get());
-      result.cuts += outcomes.back().cuts;
     } catch (...) {
       if (!failure) failure = std::current_exception();
     }
@@ -246,6 +245,8 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   int best_found_at = 0;
   const int stop_at = monitor.stop_at_cut.load();
   for (const auto& outcome : outcomes) {
+    // A thread may pass the stopping point before it hears of it; those cuts do not count.
+    result.cuts += std::min(outcome.cuts, stop_at);
     const auto* found = outcome.best_within(stop_at);
     if (found == nullptr) continue;
     if (best.empty() || found->leaves.size() < best.size() ||
