@@ -1,6 +1,7 @@
 #include <splitprint/core/orientation.hpp>
 
 #include "overhang_screen.hpp"
+#include "resting_regions.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,48 +12,8 @@ namespace splitprint::core {
 
 namespace {
 
-// Faces belong to one planar region when their normals differ from the region's first face by
-// less than this (0.01°): CAD tessellations are coplanar up to rounding, curved surfaces are not.
-const double kCoplanarCosine = std::cos(0.01 * std::numbers::pi / 180.0);
 // Two candidate directions closer than this (in cosine) are the same candidate.
 constexpr double kSameDirectionCosine = 1.0 - 1e-9;
-
-struct PlanarRegion {
-  Vec3 normal_sum = Vec3::Zero();  // Σ area × unit normal
-  double area = 0.0;
-};
-
-// Breadth-first search over edge-adjacent faces with equal normals.
-std::vector<PlanarRegion> planar_regions(const Mesh& mesh) {
-  std::vector<Vec3> normal(mesh.n_faces(), Vec3::Zero());
-  std::vector<double> area(mesh.n_faces(), 0.0);
-  for (auto f : mesh.faces()) {
-    normal[f.idx()] = face_unit_normal(mesh, f);
-    area[f.idx()] = face_area(mesh, f);
-  }
-  std::vector<bool> visited(mesh.n_faces(), false);
-  std::vector<Mesh::FaceHandle> queue;
-  std::vector<PlanarRegion> regions;
-  for (auto seed : mesh.faces()) {
-    if (visited[seed.idx()] || mesh.status(seed).deleted()) continue;
-    const Vec3 seed_normal = normal[seed.idx()];
-    PlanarRegion region;
-    queue.assign(1, seed);
-    visited[seed.idx()] = true;
-    for (std::size_t next = 0; next < queue.size(); ++next) {
-      const auto f = queue[next];
-      region.normal_sum += area[f.idx()] * normal[f.idx()];
-      region.area += area[f.idx()];
-      for (auto g : mesh.ff_range(f)) {
-        if (visited[g.idx()] || normal[g.idx()].dot(seed_normal) < kCoplanarCosine) continue;
-        visited[g.idx()] = true;
-        queue.push_back(g);
-      }
-    }
-    regions.push_back(region);
-  }
-  return regions;
-}
 
 // Evenly spread unit vectors (a Fibonacci spiral from +z to -z).
 std::vector<Vec3> sphere_sample(int count) {
@@ -70,10 +31,6 @@ std::vector<Vec3> sphere_sample(int count) {
 
 // Inward normals of the planar regions large enough to rest on, biggest first, then the sample.
 std::vector<Vec3> candidate_directions(const Mesh& mesh, const OrientationOptions& options) {
-  auto regions = planar_regions(mesh);
-  std::sort(regions.begin(), regions.end(),
-            [](const PlanarRegion& a, const PlanarRegion& b) { return a.area > b.area; });
-  const double min_area = options.min_region_area_fraction * surface_area(mesh);
   std::vector<Vec3> candidates;
   auto add = [&](const Vec3& d) {
     for (const Vec3& c : candidates) {
@@ -81,10 +38,8 @@ std::vector<Vec3> candidate_directions(const Mesh& mesh, const OrientationOption
     }
     candidates.push_back(d);
   };
-  for (const auto& region : regions) {
-    const double length = region.normal_sum.norm();
-    if (region.area < min_area) break;
-    if (length > 0.0) add(-region.normal_sum / length);
+  for (const auto& region : resting_candidates(mesh, options.min_region_area_fraction * surface_area(mesh))) {
+    add(region.direction);
   }
   for (const Vec3& d : sphere_sample(options.sphere_samples)) add(d);
   return candidates;

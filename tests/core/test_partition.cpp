@@ -1,6 +1,8 @@
 // The partitioner's procedures and search on small constructed solids whose right answer is known.
 
 #include "../../core/src/partition/procedures.hpp"
+#include "../../core/src/partition/search.hpp"
+#include "../../core/src/resting_regions.hpp"
 #include "shapes.hpp"
 
 #include <splitprint/core/errors.hpp>
@@ -221,6 +223,23 @@ TEST(Partition, TheProgressCallbackCancels) {
   options.cut_budget = 100000;
   options.progress = [](double, std::string_view) { return false; };
   EXPECT_THROW(partition_mesh(j, options), Cancelled);
+}
+
+// A leaf as the search may leave it: printable, but standing on a corner.
+TEST(PostProcess, APartOnACornerIsStoodOnItsBroadestFace) {
+  auto leaf = std::make_shared<Node>();
+  leaf->mesh = box(20, 10, 5);
+  const Vec3 corner_down = Vec3(1, 1, 1).normalized();  // its lowest faces lean 54.7° out: fine at 135°
+  leaf->build_direction = corner_down;
+  SearchSettings settings;
+  settings.ctx = context(135, 20);
+  ASSERT_TRUE(check_printable(leaf->mesh, bed_plane(leaf->mesh, corner_down), 135).printable);
+  EXPECT_DOUBLE_EQ(resting_area(leaf->mesh, corner_down), 0.0);
+  int cuts = 0;
+  const std::vector<NodePtr> settled = post_process({leaf}, settings, 2.0, cuts);
+  ASSERT_EQ(settled.size(), 1u);
+  EXPECT_NEAR(resting_area(settled[0]->mesh, *settled[0]->build_direction), 200.0, 1e-9);
+  EXPECT_NEAR(std::abs(settled[0]->build_direction->z()), 1.0, 1e-12);
 }
 
 TEST(Partition, Table1ParametersFollowThetaAndBudget) {

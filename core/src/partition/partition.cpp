@@ -1,6 +1,7 @@
 // The public partitioner: Table 1 parameters, parallel independent searches, post-processing and
 // the print pose of every part.
 
+#include "resting_regions.hpp"
 #include "search.hpp"
 
 #include <splitprint/core/errors.hpp>
@@ -36,9 +37,6 @@ std::vector<Mesh> components(const Mesh& mesh) {
   CutResult result = plane_cut(mesh, below);
   return std::move(result.above);
 }
-
-// Heights within this of the lowest count as resting on the bed.
-double bed_epsilon(const Mesh& mesh) { return 1e-6 * std::max(bounding_box(mesh).diagonal(), 1e-9); }
 
 // Point-in-solid by the parity of crossings of the ray going up (+z) from the point, with the
 // triangles bucketed by their xy bounding boxes.
@@ -279,12 +277,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     const PrintabilityReport report = check_printable(part.mesh, bed, theta, base_settings.ctx.tolerance);
     part.overhang_area = report.overhang_area;
     part.weighted_violation_area = report.weighted_violation_area;
-    const double eps = bed_epsilon(part.mesh);
-    for (auto f : part.mesh.faces()) {
-      bool on_bed = true;
-      for (auto v : part.mesh.fv_range(f)) on_bed = on_bed && part.mesh.point(v).z() <= eps;
-      if (on_bed) part.base_area += face_area(part.mesh, f);
-    }
+    part.base_area = resting_area(part.mesh, Vec3::UnitZ());
     result.parts.push_back(std::move(part));
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

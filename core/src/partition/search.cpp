@@ -2,6 +2,8 @@
 
 #include "search.hpp"
 
+#include "resting_regions.hpp"
+
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/orientation.hpp>
 #include <splitprint/core/plane_cut.hpp>
@@ -386,6 +388,22 @@ bool retract_once(std::vector<NodePtr>& leaves, const SearchSettings& settings, 
   return false;
 }
 
+// The search takes the first printable direction it meets, which may stand a part on a point or an
+// edge: a slicer gets no first layer there. Among the part's flat regions larger than what it rests
+// on now, the largest that it prints from (and fits) becomes its direction.
+NodePtr settle_on_broadest_base(const NodePtr& leaf, const SearchSettings& settings) {
+  const double current = resting_area(leaf->mesh, *leaf->build_direction);
+  for (const RestingCandidate& region : resting_candidates(leaf->mesh, current)) {
+    if (region.area <= current) break;
+    if (resting_area(leaf->mesh, region.direction) <= current) continue;  // not the lowest along it
+    if (!printable_from(leaf->mesh, region.direction, settings)) continue;
+    auto settled = std::make_shared<Node>(*leaf);
+    settled->build_direction = region.direction;
+    return settled;
+  }
+  return leaf;
+}
+
 }  // namespace
 
 std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings) {
@@ -419,6 +437,7 @@ std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSetti
   std::vector<std::pair<const Node*, int>> done;
   while (retract_once(leaves, settings, retraction, done, cuts_done)) {
   }
+  for (NodePtr& leaf : leaves) leaf = settle_on_broadest_base(leaf, settings);
   return leaves;
 }
 

@@ -85,7 +85,8 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
 
 // §4.5: replaces sibling leaves by their parent where the parent prints from one of their
 // directions, and moves extracted pieces' cut planes back by `retraction` where every resulting
-// piece still prints. Returns the new leaves and adds the cuts made to `cuts_done`.
+// piece still prints; then stands each leaf on its broadest flat region it prints from, when that is
+// broader than what it rests on. Returns the new leaves and adds the cuts made to `cuts_done`.
 std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
                                   int& cuts_done);
 

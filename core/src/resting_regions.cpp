@@ -1,0 +1,66 @@
+#include "resting_regions.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace splitprint::core {
+
+namespace {
+
+// CAD tessellations are coplanar up to rounding, curved surfaces are not.
+const double kCoplanarCosine = std::cos(0.01 * std::numbers::pi / 180.0);
+
+}  // namespace
+
+std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_area) {
+  std::vector<Vec3> normal(mesh.n_faces(), Vec3::Zero());
+  std::vector<double> area(mesh.n_faces(), 0.0);
+  for (auto f : mesh.faces()) {
+    normal[f.idx()] = face_unit_normal(mesh, f);
+    area[f.idx()] = face_area(mesh, f);
+  }
+  std::vector<bool> visited(mesh.n_faces(), false);
+  std::vector<Mesh::FaceHandle> queue;
+  std::vector<RestingCandidate> candidates;
+  for (auto seed : mesh.faces()) {
+    if (visited[seed.idx()] || mesh.status(seed).deleted()) continue;
+    const Vec3 seed_normal = normal[seed.idx()];
+    Vec3 normal_sum = Vec3::Zero();  // Σ area × unit normal
+    double region_area = 0.0;
+    queue.assign(1, seed);
+    visited[seed.idx()] = true;
+    for (std::size_t next = 0; next < queue.size(); ++next) {
+      const auto f = queue[next];
+      normal_sum += area[f.idx()] * normal[f.idx()];
+      region_area += area[f.idx()];
+      for (auto g : mesh.ff_range(f)) {
+        if (visited[g.idx()] || normal[g.idx()].dot(seed_normal) < kCoplanarCosine) continue;
+        visited[g.idx()] = true;
+        queue.push_back(g);
+      }
+    }
+    const double length = normal_sum.norm();
+    if (region_area >= min_area && length > 0.0) candidates.push_back({-normal_sum / length, region_area});
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const RestingCandidate& a, const RestingCandidate& b) { return a.area > b.area; });
+  return candidates;
+}
+
+double resting_area(const Mesh& mesh, const Vec3& direction) {
+  const Vec3 d = direction.normalized();
+  double lowest = std::numeric_limits<double>::infinity();
+  for (auto v : mesh.vertices()) lowest = std::min(lowest, d.dot(mesh.point(v)));
+  const double eps = 1e-6 * std::max(bounding_box(mesh).diagonal(), 1e-9);
+  double total = 0.0;
+  for (auto f : mesh.faces()) {
+    bool on_bed = true;
+    for (auto v : mesh.fv_range(f)) on_bed = on_bed && d.dot(mesh.point(v)) <= lowest + eps;
+    if (on_bed) total += face_area(mesh, f);
+  }
+  return total;
+}
+
+}  // namespace splitprint::core
