@@ -60,9 +60,10 @@ def run_one(cli, model, theta, seed, mode, timeout):
             "verify_output": v.stdout.strip().splitlines()[-1:]}
 
 
-def write_results(path, rows, paper, command):
+def write_results(path, rows, paper, commands):
     lines = ["# Partition results against the paper's Table 2", "",
-             "Produced by `" + command + "` (bench/partition_results.py). Models scaled to 150 mm longest side;",
+             "Produced by " + " then ".join("`" + c + "`" for c in commands) +
+             " (bench/partition_results.py; raw runs in the .json beside this file). Models scaled to 150 mm longest side;",
              "cut budget 3k at 135°, 1k at 150°/160°; `splitprint partition` default threads (both cores).",
              "parts: min / median over the seeds run; seconds: median wall time of the whole command",
              "(this machine's 2 cores are shared with other work, so times are pessimistic).",
@@ -92,6 +93,9 @@ def main():
     ap.add_argument("--cad", action="store_true", help="also the models in ../shared/models/cad (at 150°)")
     ap.add_argument("--timeout", type=float, default=900)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "RESULTS.md"))
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the runs recorded in OUT's .json (skip them, merge the tables); "
+                         "lets a sweep be resumed or split into several commands")
     a = ap.parse_args()
     paper = paper_table()
     names = a.models.split(",") if a.models else sorted(paper)
@@ -99,15 +103,34 @@ def main():
     if a.cad:
         cad = os.path.join(SHARED, "models", "cad")
         jobs += [(os.path.join(cad, f), os.path.splitext(f)[0], 150) for f in sorted(os.listdir(cad))]
-    rows = {}
-    command = "bench/partition_results.py " + " ".join(sys.argv[1:])
+    record = os.path.splitext(a.out)[0] + ".json"
+    runs, commands = [], []
+    if a.resume and os.path.exists(record):
+        saved = json.load(open(record))
+        runs, commands = saved["runs"], saved["commands"]
+    commands.append("bench/partition_results.py " + " ".join(sys.argv[1:]))
+    done = {(r["model"], r["theta"], r["mode"], r["seed"]) for r in runs}
     for path, name, theta in jobs:
         for mode in a.modes.split(","):
             for seed in a.seeds.split(","):
+                if (name, theta, mode, int(seed)) in done:
+                    continue
                 r = run_one(a.cli, path, theta, int(seed), mode, a.timeout)
                 print(f"{name} {theta} {mode} seed {seed}: {r}", flush=True)
-                rows.setdefault((name, theta, mode), []).append(r)
-                write_results(a.out, rows, paper, command)
+                runs.append(dict(r, model=name, theta=theta, mode=mode, seed=int(seed)))
+                with open(record, "w") as f:
+                    json.dump({"commands": commands, "runs": runs}, f, indent=1)
+                write_results(a.out, table_rows(runs, paper), paper, commands)
+
+
+def table_rows(runs, paper):
+    """Runs grouped by (model, θ, mode): paper models by θ as in Table 2, then the CAD models."""
+    rows = {}
+    order = {t: i for i, t in enumerate((150, 160, 135))}
+    for r in sorted(runs, key=lambda r: (r["model"] not in paper, order.get(r["theta"], 9), r["model"],
+                                         r["mode"] != "paper", r["seed"])):
+        rows.setdefault((r["model"], r["theta"], r["mode"]), []).append(r)
+    return rows
 
 
 if __name__ == "__main__":

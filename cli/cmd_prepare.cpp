@@ -60,6 +60,12 @@ void print_summary(const printer::PreparedJob& job) {
                 plate.filament_mm, c.support_free() ? "support-free" : "OVERHANGS", c.unsupported_mm, c.violations,
                 c.longest_run_mm);
   }
+  for (const auto& part : job.parts) {
+    if (part.ridges > 0)
+      std::printf("  note: %s has %d sharp ridges leaning beyond theta_crit (the slicer may lay strands in the air "
+                  "there; `splitprint check --ridges`)\n",
+                  part.file.c_str(), part.ridges);
+  }
   std::printf("partitioned: %s, %.0f mm filament, %zu plates, %s\n", minutes(job.print_time_s).c_str(),
               job.filament_mm, job.plates.size(), job.support_free ? "support-free" : "OVERHANGS FOUND");
   if (!job.supported) return;

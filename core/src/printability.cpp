@@ -154,6 +154,46 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     }
   }
 
+  // Ridges along the sides of judged downward face i, each edge judged from its lower-numbered face.
+  const double sin_limit = std::sin((theta_crit_deg - 90.0) * std::numbers::pi / 180.0) + kCosineSlack;
+  const double cos_dihedral = std::cos(kRidgeDihedralDeg * std::numbers::pi / 180.0);
+  auto unit_normal = [&](const FaceScratch& fs) {
+    const Vec3& p0 = points[fs.corner[0]];
+    return Vec3((points[fs.corner[1]] - p0).cross(points[fs.corner[2]] - p0) / fs.area2);
+  };
+  auto find_ridges = [&](int i) {
+    const FaceScratch& fs = face[i];
+    auto h = mesh.halfedge_handle(Mesh::FaceHandle(i));  // from corner 0 to corner 1
+    for (int k = 0; k < 3; ++k, h = mesh.next_halfedge_handle(h)) {
+      const auto twin = mesh.opposite_face_handle(h);
+      if (!twin.is_valid() || twin.idx() < i) continue;
+      const FaceScratch& other = face[twin.idx()];
+      if (other.exempt || other.down >= 0.0 || other.area2 <= degenerate_area2) continue;
+      const int a = fs.corner[k];
+      const int b = fs.corner[(k + 1) % 3];
+      if (in_exempt_band(height(a)) && in_exempt_band(height(b))) continue;  // lies on the bed
+      const Vec3& pa = points[a];
+      const Vec3 n_f = unit_normal(fs);
+      const Vec3 n_g = unit_normal(other);
+      if (n_f.dot(n_g) > cos_dihedral) continue;
+      int c = other.corner[0];
+      for (int m : other.corner) {
+        if (m != a && m != b) c = m;
+      }
+      if (n_f.dot(points[c] - pa) >= 0.0) continue;  // concave: the faces hold each other up
+      const Vec3 t = (points[b] - pa).normalized();
+      // The most downward normal a tangent plane at the edge can have is -d less its component
+      // along the edge, when that lies between the two faces' normals; its angle from d is 90° plus
+      // the edge's lean from vertical.
+      const Vec3 down = -d + d.dot(t) * t;
+      const double lean = down.norm();  // sine of the edge's angle from vertical
+      if (lean <= sin_limit) continue;
+      const Vec3 axis = n_f.cross(n_g);
+      if (n_f.cross(down).dot(axis) < 0.0 || down.cross(n_g).dot(axis) < 0.0) continue;
+      report.unsupported_ridges.push_back(mesh.edge_handle(h));
+    }
+  };
+
   // Per judged face: the unsupported edges among its sides (each reported by one of its two faces),
   // and its score as the authors weigh it, the worse of 1 (beyond θcrit) and 100 (at an unsupported
   // minimum). A vertex is reported when a judged face touches it.
@@ -183,6 +223,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
         report.unsupported_edges.push_back(mesh.edge_handle(h));
       }
     }
+    if (tolerance.check_ridges && fs.down < 0.0) find_ridges(static_cast<int>(i));
     const double score = at_minimum ? kUnsupportedScore : fs.overhang ? kOverhangScore : kSupportedScore;
     report.weighted_violation_area += score * 0.5 * fs.area2;
   }
@@ -194,7 +235,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     report.printable = report.weighted_violation_area < tolerance.allowed_weighted_area;
   } else {
     report.printable = report.overhang_faces.empty() && report.unsupported_vertices.empty() &&
-                       report.unsupported_edges.empty();
+                       report.unsupported_edges.empty() && report.unsupported_ridges.empty();
   }
   return report;
 }

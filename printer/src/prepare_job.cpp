@@ -184,6 +184,13 @@ std::optional<double> base_trim(const core::Mesh& mesh, const PrinterProfile& pr
 
 namespace {
 
+int ridge_count(const core::Mesh& posed, double theta_crit_deg) {
+  core::PrintabilityTolerance tolerance = core::PrintabilityTolerance::strict();
+  tolerance.check_ridges = true;
+  const core::Plane bed{core::Vec3::UnitZ(), 0.0};
+  return static_cast<int>(core::check_printable(posed, bed, theta_crit_deg, tolerance).unsupported_ridges.size());
+}
+
 // The part with its lowest `trim` mm cut away, lowered back onto the bed (it may fall apart into
 // several pieces, one per foot).
 std::vector<core::Mesh> trimmed(const core::Mesh& mesh, double trim) {
@@ -334,6 +341,7 @@ nlohmann::json job_json(const PreparedJob& job, const PrinterProfile& profile, c
                      {"overhang_area_mm2", part.overhang_area_mm2},
                      {"base_trim_mm", part.base_trim_mm},
                      {"skipped", part.skipped},
+                     {"ridges", part.ridges},
                      {"to_print", to_print},
                      {"build_direction", vector_json(part.build_direction)},
                      {"plate", part.skipped ? nlohmann::json(nullptr) : nlohmann::json(part.placement.plate)},
@@ -413,7 +421,8 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
     const std::string file = numbered("part-%03zu.stl", i);
     core::write_stl_binary(folder / file, part.mesh);
     const std::optional<double> trim = base_trim(part.mesh, profile);
-    job.parts.push_back({file, part.volume, part.overhang_area, trim.value_or(0.0), !trim, part.to_print, part.build_direction, {}});
+    job.parts.push_back({file, part.volume, part.overhang_area, trim.value_or(0.0), !trim, part.to_print,
+                         part.build_direction, {}, ridge_count(part.mesh, theta_crit_deg)});
     if (!trim && part.volume >= max_skipped_volume_mm3) {
       throw JobFailed{prepare_error(PrepareErrc::no_first_layer,
                                     file + " (" + std::to_string(part.volume) + " mm3) rests on the bed with too small a " +

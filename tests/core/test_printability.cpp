@@ -299,3 +299,50 @@ TEST(Printability, RejectsMeaninglessAngles) {
   EXPECT_THROW(core::check_printable(b, bed, 181.0), std::invalid_argument);
   EXPECT_THROW(core::check_printable(b, bed, std::nan("")), std::invalid_argument);
 }
+
+namespace {
+
+// A keel: a V profile (its two lower faces lean 31° from vertical) extruded along y, its build
+// direction tilted about x so that the keel line rises from the bed.
+core::Mesh keel() { return test::extruded_convex_profile({{0, 0}, {3, 5}, {3, 10}, {-3, 10}, {-3, 5}}, 40); }
+
+Vec3 tilted_about_x(double deg) {
+  const double a = deg * std::numbers::pi / 180.0;
+  return {0.0, -std::sin(a), std::cos(a)};
+}
+
+core::PrintabilityTolerance with_ridges() {
+  core::PrintabilityTolerance t = core::PrintabilityTolerance::strict();
+  t.check_ridges = true;
+  return t;
+}
+
+}  // namespace
+
+TEST(Ridges, AKeelLyingNearlyFlatIsAnUnsupportedRidge) {
+  const core::Mesh m = keel();
+  const Vec3 d = tilted_about_x(10);  // the keel line leans 80° from vertical
+  const auto faces_only = check(m, d, 135);
+  ASSERT_TRUE(faces_only.printable) << "every face is within 45°, the keel's lowest point is on the bed";
+  EXPECT_TRUE(faces_only.unsupported_ridges.empty()) << "ridges are judged only on request";
+  const auto r = check(m, d, 135, with_ridges());
+  EXPECT_FALSE(r.printable);
+  ASSERT_EQ(r.unsupported_ridges.size(), 1u);
+  const auto e = r.unsupported_ridges.front();
+  const auto h = m.halfedge_handle(e, 0);
+  EXPECT_NEAR(m.point(m.from_vertex_handle(h)).x(), 0.0, 1e-12);  // the keel line x = 0, z = 0
+  EXPECT_NEAR(m.point(m.to_vertex_handle(h)).z(), 0.0, 1e-12);
+}
+
+TEST(Ridges, AKeelStandingSteeplyIsFine) {
+  const core::Mesh m = keel();
+  // At θcrit 150° (60° from vertical allowed), tilted 40°: the keel line leans 50°, the end face
+  // that now looks down leans 40°.
+  const auto r = check(m, tilted_about_x(40), 150, with_ridges());
+  EXPECT_TRUE(r.printable);
+  EXPECT_TRUE(r.unsupported_ridges.empty());
+  // Tilted 20°, the keel line leans 70°: a ridge again, while every face is still within θcrit.
+  const auto flatter = check(m, tilted_about_x(20), 150, with_ridges());
+  EXPECT_TRUE(flatter.overhang_faces.empty());
+  EXPECT_FALSE(flatter.unsupported_ridges.empty());
+}

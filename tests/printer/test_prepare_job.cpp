@@ -3,7 +3,9 @@
 
 #include <splitprint/printer/prepare_job.hpp>
 
+#include <splitprint/core/mesh_io.hpp>
 #include <splitprint/core/partition.hpp>
+#include <splitprint/core/printability.hpp>
 
 #include "paths.hpp"
 #include "shapes.hpp"
@@ -30,6 +32,9 @@ PrepareOptions small_job(const std::string& source) {
   PrepareOptions options;
   options.source = source;
   options.threads = 1;
+  // The jack's fewest parts are found within a few hundred cuts; a full 3k budget only slows the
+  // sanitizer run down.
+  options.cut_budget = 300;
   options.slice_timeout = std::chrono::minutes(2);
   return options;
 }
@@ -79,6 +84,14 @@ TEST_F(PrepareJob, JackIsCutAndEveryPlateIsSupportFree) {
 
   const nlohmann::json json = read_json(out / "job.json");
   EXPECT_EQ(json["parts"].size(), job->parts.size());
+  // Each part's ridge count is of the part as written, in its print pose.
+  core::PrintabilityTolerance with_ridges;
+  with_ridges.check_ridges = true;
+  for (std::size_t i = 0; i < job->parts.size(); ++i) {
+    const core::Mesh written = core::mesh_from_soup(core::read_soup(out / job->parts[i].file));
+    const auto r = core::check_printable(written, {core::Vec3::UnitZ(), 0.0}, 120.0, with_ridges);
+    EXPECT_EQ(json["parts"][i]["ridges"].get<int>(), static_cast<int>(r.unsupported_ridges.size())) << i;
+  }
   EXPECT_EQ(json["plates"][0]["file"], "plate-0.gcode");
   EXPECT_EQ(json["plates"][0]["parts"].size(), job->parts.size());
   EXPECT_TRUE(json["plates"][0]["analysis"]["support_free"].get<bool>());

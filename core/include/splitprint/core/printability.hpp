@@ -12,6 +12,7 @@ namespace splitprint::core {
 // Strict (the default): numerical tolerances only. paper_tolerance() reproduces the authors'
 // implementation: faces within 1% of the model's longest side L above the bed are exempt, and a part
 // passes while 1 × (area beyond θcrit) + 100 × (area of faces at unsupported minima) < 0.001·L².
+// Both judge faces and vertices, as the paper does; check_ridges adds the ridge test (below).
 struct PrintabilityTolerance {
   double bed_exempt_height = 0.0;      // faces entirely this close to the bed are not checked
   double allowed_weighted_area = 0.0;  // printable while weighted violation area stays below this
@@ -19,6 +20,7 @@ struct PrintabilityTolerance {
   // box diagonal) instead of the part's own, so every part of one model is judged alike, as the
   // independent checker does.
   double length_scale = 0.0;
+  bool check_ridges = false;
   static PrintabilityTolerance strict() { return {}; }
   static PrintabilityTolerance paper(double longest_side) {
     return {0.01 * longest_side, 0.001 * longest_side * longest_side, 0.0};
@@ -37,7 +39,18 @@ struct PrintabilityReport {
   std::vector<Mesh::VertexHandle> unsupported_vertices;
   std::vector<Mesh::EdgeHandle> unsupported_edges;
   double weighted_violation_area = 0.0;  // 1 × overhang area + 100 × area at unsupported minima
+  // Ridges (only with check_ridges; then a ridge makes the part unprintable): sharp convex edges
+  // between two downward faces, off the bed, whose own line leans further from vertical than
+  // θcrit − 90° allows. Both faces may be within θcrit while the keel between them is not: each
+  // layer's section then reaches out along the ridge over nothing (a slicer prints it as a strand in the air). Edges whose faces' normals differ by less
+  // than kRidgeDihedralDeg are left to the face check: that is a tessellated smooth surface. Not
+  // part of the paper's conditions, nor of the partition search's: a ridge between two faces at
+  // θcrit leans only a little further and prints (prepare reports ridges as a warning).
+  std::vector<Mesh::EdgeHandle> unsupported_ridges;
 };
+
+// Faces meeting at less than this dihedral (angle between normals) make no ridge.
+constexpr double kRidgeDihedralDeg = 10.0;
 
 // bed: the plane the part rests on, normal = build direction d (pointing into the part).
 // theta_crit_deg: the critical protrusion angle (e.g. 135 = 45° overhang from vertical allowed).
