@@ -1,4 +1,4 @@
-// `splitprint check MODEL --theta DEG [--up X,Y,Z] [--orient] [--tolerance strict|paper] [--ridges] [--json]`:
+// `splitprint check MODEL --theta DEG [--up X,Y,Z] [--orient] [--tolerance strict|paper] [--json]`:
 // validates the model and reports whether it prints without support (the paper's CPA and SF
 // conditions), optionally searching for a build direction that makes it so.
 
@@ -30,7 +30,6 @@ struct CheckCommand {
   std::vector<double> up{0.0, 0.0, 1.0};
   bool orient = false;
   std::string tolerance = "strict";
-  bool ridges = false;
   bool json = false;
 };
 
@@ -65,7 +64,7 @@ void print_report(const core::PrintabilityReport& r) {
               r.overhang_faces.size(), r.overhang_area, r.worst_angle_deg);
   std::printf("  SF: %zu unsupported vertices, %zu unsupported edges\n", r.unsupported_vertices.size(),
               r.unsupported_edges.size());
-  std::printf("  ridges: %zu sharp edges leaning beyond theta_crit (judged with --ridges only)\n",
+  std::printf("  ridges: %zu sharp edges leaning beyond theta_crit (strict tolerance only)\n",
               r.unsupported_ridges.size());
   std::printf("  weighted violation area %.4g mm2 (1 x overhangs + 100 x faces at unsupported minima)\n",
               r.weighted_violation_area);
@@ -87,10 +86,9 @@ void run(const CheckCommand& command) {
 
   const LoadedModel loaded = command.model.load();
   const core::Mesh& mesh = loaded.mesh;
-  core::PrintabilityTolerance tolerance =
+  const core::PrintabilityTolerance tolerance =
       command.tolerance == "paper" ? core::PrintabilityTolerance::paper(core::bounding_box(mesh).longest_side())
                                    : core::PrintabilityTolerance::strict();
-  tolerance.check_ridges = command.ridges;
 
   const Outcome given{up.normalized(),
                       core::check_printable(mesh, core::bed_plane(mesh, up), command.theta_crit_deg, tolerance)};
@@ -167,9 +165,6 @@ void add_check_command(CLI::App& app) {
                   "strict (numerical tolerances only) or paper (the authors' implementation: faces within 1% of "
                   "the longest side above the bed exempt, a small weighted overhang area allowed)")
       ->type_name("strict|paper");
-  sub->add_flag("--ridges", command->ridges,
-                "Also judge sharp ridges that lean beyond theta_crit although their faces do not (not a paper "
-                "condition; see printability.hpp)");
   sub->add_flag("--json", command->json, "Print the result as JSON");
   sub->callback([command] { run(*command); });
 }

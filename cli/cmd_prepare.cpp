@@ -63,7 +63,7 @@ void print_summary(const printer::PreparedJob& job) {
   for (const auto& part : job.parts) {
     if (part.ridges > 0)
       std::printf("  note: %s has %d sharp ridges leaning beyond theta_crit (the slicer may lay strands in the air "
-                  "there; `splitprint check --ridges`)\n",
+                  "there; see `splitprint check`)\n",
                   part.file.c_str(), part.ridges);
   }
   std::printf("partitioned: %s, %.0f mm filament, %zu plates, %s\n", minutes(job.print_time_s).c_str(),

@@ -155,7 +155,8 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   }
 
   // Ridges along the sides of judged downward face i, each edge judged from its lower-numbered face.
-  const double sin_limit = std::sin((theta_crit_deg - 90.0) * std::numbers::pi / 180.0) + kCosineSlack;
+  const double tan_limit = std::tan(std::max(0.0, theta_crit_deg - 90.0) * std::numbers::pi / 180.0) +
+                           tolerance.ridge_slack + kCosineSlack;
   const double cos_dihedral = std::cos(kRidgeDihedralDeg * std::numbers::pi / 180.0);
   auto unit_normal = [&](const FaceScratch& fs) {
     const Vec3& p0 = points[fs.corner[0]];
@@ -186,8 +187,8 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
       // along the edge, when that lies between the two faces' normals; its angle from d is 90° plus
       // the edge's lean from vertical.
       const Vec3 down = -d + d.dot(t) * t;
-      const double lean = down.norm();  // sine of the edge's angle from vertical
-      if (lean <= sin_limit) continue;
+      const double sine = down.norm();  // of the edge's lean from vertical
+      if (sine <= tan_limit * std::abs(d.dot(t))) continue;
       const Vec3 axis = n_f.cross(n_g);
       if (n_f.cross(down).dot(axis) < 0.0 || down.cross(n_g).dot(axis) < 0.0) continue;
       report.unsupported_ridges.push_back(mesh.edge_handle(h));

@@ -184,11 +184,10 @@ std::optional<double> base_trim(const core::Mesh& mesh, const PrinterProfile& pr
 
 namespace {
 
+// With the paper's tolerance the partition does not judge ridges; the strict check says where they are.
 int ridge_count(const core::Mesh& posed, double theta_crit_deg) {
-  core::PrintabilityTolerance tolerance = core::PrintabilityTolerance::strict();
-  tolerance.check_ridges = true;
   const core::Plane bed{core::Vec3::UnitZ(), 0.0};
-  return static_cast<int>(core::check_printable(posed, bed, theta_crit_deg, tolerance).unsupported_ridges.size());
+  return static_cast<int>(core::check_printable(posed, bed, theta_crit_deg).unsupported_ridges.size());
 }
 
 // The part with its lowest `trim` mm cut away, lowered back onto the bed (it may fall apart into

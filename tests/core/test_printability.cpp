@@ -311,9 +311,9 @@ Vec3 tilted_about_x(double deg) {
   return {0.0, -std::sin(a), std::cos(a)};
 }
 
-core::PrintabilityTolerance with_ridges() {
+core::PrintabilityTolerance faces_and_vertices_only() {
   core::PrintabilityTolerance t = core::PrintabilityTolerance::strict();
-  t.check_ridges = true;
+  t.check_ridges = false;
   return t;
 }
 
@@ -321,11 +321,12 @@ core::PrintabilityTolerance with_ridges() {
 
 TEST(Ridges, AKeelLyingNearlyFlatIsAnUnsupportedRidge) {
   const core::Mesh m = keel();
-  const Vec3 d = tilted_about_x(10);  // the keel line leans 80° from vertical
-  const auto faces_only = check(m, d, 135);
+  const Vec3 d = tilted_about_x(4);  // the keel line leans 86° from vertical
+  const auto faces_only = check(m, d, 135, faces_and_vertices_only());
   ASSERT_TRUE(faces_only.printable) << "every face is within 45°, the keel's lowest point is on the bed";
-  EXPECT_TRUE(faces_only.unsupported_ridges.empty()) << "ridges are judged only on request";
-  const auto r = check(m, d, 135, with_ridges());
+  EXPECT_TRUE(faces_only.unsupported_ridges.empty());
+  EXPECT_TRUE(check(m, d, 135, core::PrintabilityTolerance::paper(40)).printable) << "not a paper condition";
+  const auto r = check(m, d, 135);
   EXPECT_FALSE(r.printable);
   ASSERT_EQ(r.unsupported_ridges.size(), 1u);
   const auto e = r.unsupported_ridges.front();
@@ -336,13 +337,16 @@ TEST(Ridges, AKeelLyingNearlyFlatIsAnUnsupportedRidge) {
 
 TEST(Ridges, AKeelStandingSteeplyIsFine) {
   const core::Mesh m = keel();
-  // At θcrit 150° (60° from vertical allowed), tilted 40°: the keel line leans 50°, the end face
-  // that now looks down leans 40°.
-  const auto r = check(m, tilted_about_x(40), 150, with_ridges());
+  // At θcrit 150° (60° from vertical allowed), tilted 30°: the keel line leans 60°, the end face
+  // that now looks down leans 30°.
+  const auto r = check(m, tilted_about_x(30), 150);
   EXPECT_TRUE(r.printable);
   EXPECT_TRUE(r.unsupported_ridges.empty());
-  // Tilted 20°, the keel line leans 70°: a ridge again, while every face is still within θcrit.
-  const auto flatter = check(m, tilted_about_x(20), 150, with_ridges());
+  // Leaning 83° is within the slack a corner gets (tan 83° = 8.1 ≤ tan 60° + 7.3 = 9.0)...
+  EXPECT_TRUE(check(m, tilted_about_x(7), 150).unsupported_ridges.empty());
+  // ...leaning 85° (tan 11.4) is not, while every face is still within θcrit.
+  const auto flatter = check(m, tilted_about_x(5), 150);
   EXPECT_TRUE(flatter.overhang_faces.empty());
   EXPECT_FALSE(flatter.unsupported_ridges.empty());
+  EXPECT_FALSE(flatter.printable);
 }

@@ -85,11 +85,9 @@ TEST_F(PrepareJob, JackIsCutAndEveryPlateIsSupportFree) {
   const nlohmann::json json = read_json(out / "job.json");
   EXPECT_EQ(json["parts"].size(), job->parts.size());
   // Each part's ridge count is of the part as written, in its print pose.
-  core::PrintabilityTolerance with_ridges;
-  with_ridges.check_ridges = true;
   for (std::size_t i = 0; i < job->parts.size(); ++i) {
     const core::Mesh written = core::mesh_from_soup(core::read_soup(out / job->parts[i].file));
-    const auto r = core::check_printable(written, {core::Vec3::UnitZ(), 0.0}, 120.0, with_ridges);
+    const auto r = core::check_printable(written, {core::Vec3::UnitZ(), 0.0}, 120.0);
     EXPECT_EQ(json["parts"][i]["ridges"].get<int>(), static_cast<int>(r.unsupported_ridges.size())) << i;
   }
   EXPECT_EQ(json["plates"][0]["file"], "plate-0.gcode");

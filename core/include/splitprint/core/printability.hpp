@@ -12,7 +12,7 @@ namespace splitprint::core {
 // Strict (the default): numerical tolerances only. paper_tolerance() reproduces the authors'
 // implementation: faces within 1% of the model's longest side L above the bed are exempt, and a part
 // passes while 1 × (area beyond θcrit) + 100 × (area of faces at unsupported minima) < 0.001·L².
-// Both judge faces and vertices, as the paper does; check_ridges adds the ridge test (below).
+// The strict check also judges ridges (below), which the paper's conditions do not see.
 struct PrintabilityTolerance {
   double bed_exempt_height = 0.0;      // faces entirely this close to the bed are not checked
   double allowed_weighted_area = 0.0;  // printable while weighted violation area stays below this
@@ -20,10 +20,18 @@ struct PrintabilityTolerance {
   // box diagonal) instead of the part's own, so every part of one model is judged alike, as the
   // independent checker does.
   double length_scale = 0.0;
-  bool check_ridges = false;
+  bool check_ridges = true;
+  // A ridge leaning λ from vertical passes while tan λ ≤ tan(θcrit − 90°) + ridge_slack. Each layer,
+  // the corner the ridge makes in the section reaches h·tan λ beyond the layer below, where a face
+  // reaches at most h·tan(θcrit − 90°); a corner is held by the perimeters on both of its sides, so
+  // the excess is a short strand, and it passes while that strand is what the toolpath check lets a
+  // plate have (printer/toolpath.hpp and prepare: a quarter bead of tolerance plus 3 bead widths
+  // bridged, 3.25 w / h = 7.3 at 0.45 mm beads and 0.2 mm layers: λ up to 83.8° at θcrit 150°).
+  // What fails is a ridge lying almost flat, printed as one long strand in the air.
+  double ridge_slack = 7.3;
   static PrintabilityTolerance strict() { return {}; }
   static PrintabilityTolerance paper(double longest_side) {
-    return {0.01 * longest_side, 0.001 * longest_side * longest_side, 0.0};
+    return {0.01 * longest_side, 0.001 * longest_side * longest_side, 0.0, false};
   }
 };
 
@@ -39,13 +47,12 @@ struct PrintabilityReport {
   std::vector<Mesh::VertexHandle> unsupported_vertices;
   std::vector<Mesh::EdgeHandle> unsupported_edges;
   double weighted_violation_area = 0.0;  // 1 × overhang area + 100 × area at unsupported minima
-  // Ridges (only with check_ridges; then a ridge makes the part unprintable): sharp convex edges
-  // between two downward faces, off the bed, whose own line leans further from vertical than
-  // θcrit − 90° allows. Both faces may be within θcrit while the keel between them is not: each
+  // Ridges (with check_ridges; a ridge makes the part unprintable): sharp convex edges between two
+  // downward faces, off the bed, whose own line leans further from vertical than θcrit − 90° and
+  // ridge_slack allow. Both faces may be within θcrit while the keel between them is not: each
   // layer's section then reaches out along the ridge over nothing (a slicer prints it as a strand in the air). Edges whose faces' normals differ by less
-  // than kRidgeDihedralDeg are left to the face check: that is a tessellated smooth surface. Not
-  // part of the paper's conditions, nor of the partition search's: a ridge between two faces at
-  // θcrit leans only a little further and prints (prepare reports ridges as a warning).
+  // than kRidgeDihedralDeg are left to the face check: that is a tessellated smooth surface. The
+  // paper's conditions (and so --tolerance paper) judge faces and vertices only.
   std::vector<Mesh::EdgeHandle> unsupported_ridges;
 };
 

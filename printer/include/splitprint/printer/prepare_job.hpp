@@ -81,8 +81,8 @@ struct PreparedPart {
   Eigen::Matrix4d to_print = Eigen::Matrix4d::Identity();  // model coordinates to print pose
   core::Vec3 build_direction = core::Vec3::UnitZ();       // in model coordinates
   Placement placement;     // on its plate: rotate about z, then translate
-  // Sharp ridges leaning beyond θcrit in its print pose (core::PrintabilityTolerance::check_ridges):
-  // not a partition condition, but where the toolpath check may find strands in the air.
+  // Sharp ridges leaning beyond θcrit in its print pose (core::PrintabilityReport::unsupported_ridges):
+  // 0 for strict partitions; with the paper's tolerance, where the toolpath check may find strands.
   int ridges = 0;
 };
 
