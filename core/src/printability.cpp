@@ -33,6 +33,7 @@ struct FaceScratch {
   bool overhang = false;  // beyond θcrit
   double down = 0.0;      // doubled-area normal · d
   double area2 = 0.0;     // doubled area
+  std::uint8_t flat_sides = 0;  // bit k: side k (corner k to k + 1) lies flat enough for a ridge
 };
 
 // One byte per vertex, so that the passes' random reads of it stay in cache. Heights are
@@ -91,6 +92,12 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   const double cos_limit = std::cos(theta_crit_deg * std::numbers::pi / 180.0) - kCosineSlack;
   auto in_exempt_band = [&](double h) { return h >= -tol && h <= exempt_height; };
 
+  // A ridge leans λ with tan λ > tan_limit; for a side rising `rise` over `length`, that is
+  // rise² · (1 + tan_limit²) < length².
+  const double tan_limit = std::tan(std::max(0.0, theta_crit_deg - 90.0) * std::numbers::pi / 180.0) +
+                           tolerance.ridge_slack + kCosineSlack;
+  const double ridge_flatness = 1.0 + tan_limit * tan_limit;
+
   // Faces: CPA, and which vertices have a lower neighbour (every edge is a side of some face).
   double min_cosine = 1.0;
   bool any_checked = false;
@@ -118,6 +125,16 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     }
     fs.exempt = all_exempt;
     if (fs.exempt || fs.area2 <= degenerate_area2) continue;
+    if (tolerance.check_ridges && fs.down < 0.0) {
+      // Only a side lying flatter than the ridge limit (tan λ > tan_limit) can be a ridge; it is
+      // noted here, while the corners are at hand.
+      for (int k = 0; k < 3; ++k) {
+        const int next = (k + 1) % 3;
+        const double rise = h[next] - h[k];
+        const double length2 = (points[fs.corner[next]] - points[fs.corner[k]]).squaredNorm();
+        if (rise * rise * ridge_flatness < length2) fs.flat_sides |= static_cast<std::uint8_t>(1u << k);
+      }
+    }
     const double cosine = fs.down / fs.area2;
     any_checked = true;
     min_cosine = std::min(min_cosine, cosine);
@@ -155,8 +172,6 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   }
 
   // Ridges along the sides of judged downward face i, each edge judged from its lower-numbered face.
-  const double tan_limit = std::tan(std::max(0.0, theta_crit_deg - 90.0) * std::numbers::pi / 180.0) +
-                           tolerance.ridge_slack + kCosineSlack;
   const double cos_dihedral = std::cos(kRidgeDihedralDeg * std::numbers::pi / 180.0);
   auto unit_normal = [&](const FaceScratch& fs) {
     const Vec3& p0 = points[fs.corner[0]];
@@ -164,16 +179,18 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   };
   auto find_ridges = [&](int i) {
     const FaceScratch& fs = face[i];
-    auto h = mesh.halfedge_handle(Mesh::FaceHandle(i));  // from corner 0 to corner 1
-    for (int k = 0; k < 3; ++k, h = mesh.next_halfedge_handle(h)) {
-      const auto twin = mesh.opposite_face_handle(h);
-      if (!twin.is_valid() || twin.idx() < i) continue;
-      const FaceScratch& other = face[twin.idx()];
-      if (other.exempt || other.down >= 0.0 || other.area2 <= degenerate_area2) continue;
+    for (int k = 0; k < 3; ++k) {
+      if (!(fs.flat_sides & (1u << k))) continue;
       const int a = fs.corner[k];
       const int b = fs.corner[(k + 1) % 3];
       if (in_exempt_band(height(a)) && in_exempt_band(height(b))) continue;  // lies on the bed
       const Vec3& pa = points[a];
+      auto h = mesh.halfedge_handle(Mesh::FaceHandle(i));  // from corner 0 to corner 1
+      for (int step = 0; step < k; ++step) h = mesh.next_halfedge_handle(h);
+      const auto twin = mesh.opposite_face_handle(h);
+      if (!twin.is_valid() || twin.idx() < i) continue;
+      const FaceScratch& other = face[twin.idx()];
+      if (other.exempt || other.down >= 0.0 || other.area2 <= degenerate_area2) continue;
       const Vec3 n_f = unit_normal(fs);
       const Vec3 n_g = unit_normal(other);
       if (n_f.dot(n_g) > cos_dihedral) continue;
