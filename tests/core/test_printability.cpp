@@ -342,10 +342,10 @@ TEST(Ridges, AKeelStandingSteeplyIsFine) {
   const auto r = check(m, tilted_about_x(30), 150);
   EXPECT_TRUE(r.printable);
   EXPECT_TRUE(r.unsupported_ridges.empty());
-  // Leaning 83° is within the slack a corner gets (tan 83° = 8.1 ≤ tan 60° + 7.3 = 9.0)...
-  EXPECT_TRUE(check(m, tilted_about_x(7), 150).unsupported_ridges.empty());
-  // ...leaning 85° (tan 11.4) is not, while every face is still within θcrit.
-  const auto flatter = check(m, tilted_about_x(5), 150);
+  // Leaning 79° is within the slack a corner gets (tan 79° = 5.1 ≤ tan 60° + 3.94 = 5.7)...
+  EXPECT_TRUE(check(m, tilted_about_x(11), 150).unsupported_ridges.empty());
+  // ...leaning 81° (tan 6.3) is not, while every face is still within θcrit.
+  const auto flatter = check(m, tilted_about_x(9), 150);
   EXPECT_TRUE(flatter.overhang_faces.empty());
   EXPECT_FALSE(flatter.unsupported_ridges.empty());
   EXPECT_FALSE(flatter.printable);

@@ -23,12 +23,12 @@ struct PrintabilityTolerance {
   bool check_ridges = true;
   // A ridge leaning λ from vertical passes while tan λ ≤ tan(θcrit − 90°) + ridge_slack. Each layer,
   // the corner the ridge makes in the section reaches h·tan λ beyond the layer below, where a face
-  // reaches at most h·tan(θcrit − 90°); a corner is held by the perimeters on both of its sides, so
-  // the excess is a short strand, and it passes while that strand is what the toolpath check lets a
-  // plate have (printer/toolpath.hpp and prepare: a quarter bead of tolerance plus 3 bead widths
-  // bridged, 3.25 w / h = 7.3 at 0.45 mm beads and 0.2 mm layers: λ up to 83.8° at θcrit 150°).
-  // What fails is a ridge lying almost flat, printed as one long strand in the air.
-  double ridge_slack = 7.3;
+  // reaches at most h·tan(θcrit − 90°). The perimeter runs out to that corner and back, both ways
+  // over the excess, so the toolpath check (printer/toolpath.hpp, a quarter bead of tolerance) and
+  // prepare's rule (joined runs up to 3 bead widths w bridged) pass it while the excess is at most
+  // w/4 + 1.5 w per layer height h: 1.75 w / h = 3.94 at 0.45 mm beads and 0.2 mm layers, λ up to
+  // 80° at θcrit 150°, 78.6° at 135°. What fails is a ridge lying almost flat, a strand in the air.
+  double ridge_slack = 3.94;
   static PrintabilityTolerance strict() { return {}; }
   static PrintabilityTolerance paper(double longest_side) {
     return {0.01 * longest_side, 0.001 * longest_side * longest_side, 0.0, false};
