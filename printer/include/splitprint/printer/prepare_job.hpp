@@ -82,7 +82,7 @@ struct PreparedPart {
   core::Vec3 build_direction = core::Vec3::UnitZ();       // in model coordinates
   Placement placement;     // on its plate: rotate about z, then translate
   // Sharp ridges leaning beyond θcrit in its print pose (core::PrintabilityReport::unsupported_ridges):
-  // 0 for strict partitions; with the paper's tolerance, where the toolpath check may find strands.
+  // Always 0 from prepare's strict partition; kept in job.json as a check of the written parts.
   int ridges = 0;
 };
 
