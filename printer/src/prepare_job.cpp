@@ -184,8 +184,8 @@ std::optional<double> base_trim(const core::Mesh& mesh, const PrinterProfile& pr
 
 namespace {
 
-// prepare partitions strictly, and the search judges pieces at θcrit − 0.01°, so this is 0 unless
-// the float32 part file differs at θcrit itself: a check of what was written, not a second opinion.
+// prepare partitions strictly, and the search judges pieces at θcrit − 0.01°, so this is 0: a check
+// of each posed part at θcrit itself, not a second opinion.
 int ridge_count(const core::Mesh& posed, double theta_crit_deg) {
   const core::Plane bed{core::Vec3::UnitZ(), 0.0};
   return static_cast<int>(core::check_printable(posed, bed, theta_crit_deg).unsupported_ridges.size());

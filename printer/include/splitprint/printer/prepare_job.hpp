@@ -82,7 +82,7 @@ struct PreparedPart {
   core::Vec3 build_direction = core::Vec3::UnitZ();       // in model coordinates
   Placement placement;     // on its plate: rotate about z, then translate
   // Sharp ridges leaning beyond θcrit in its print pose (core::PrintabilityReport::unsupported_ridges):
-  // Always 0 from prepare's strict partition; kept in job.json as a check of the written parts.
+  // Always 0 from prepare's strict partition; kept in job.json as a check of the posed parts.
   int ridges = 0;
 };
 
