@@ -34,6 +34,7 @@ struct PartitionCommand {
   std::string bed = "250,210,210";
   int threads = 0;
   std::string tolerance = "strict";
+  double first_layer = 0.0;
   bool json = false;
 };
 
@@ -137,6 +138,7 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
                      {"volume_mm3", part.volume},
                      {"faces", part.mesh.n_faces()},
                      {"base_area_mm2", part.base_area},
+                     {"first_layer", part.first_layer},
                      {"overhang_area_mm2", part.overhang_area},
                      {"weighted_violation_area_mm2", part.weighted_violation_area},
                      {"build_direction", {part.build_direction.x(), part.build_direction.y(), part.build_direction.z()}}});
@@ -146,6 +148,7 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
              {"units", "mm"},
              {"scale", loaded.scale},
              {"tolerance", command.tolerance},
+             {"first_layer_mm", command.first_layer},
              {"parts", parts},
              {"stats",
               {{"cuts", result.cuts},
@@ -176,6 +179,7 @@ void run(const PartitionCommand& command) {
   options.threads = command.threads;
   options.paper_tolerance = command.tolerance == "paper";
   options.bed = parse_bed(command.bed);
+  options.first_layer.min_thickness = command.first_layer;
   const fs::path target = fs::absolute(command.out).lexically_normal();
   if (target.has_parent_path() && !fs::is_directory(target.parent_path())) {
     throw core::IoError("cannot write " + target.string() + ": " + target.parent_path().string() + " is not a folder");
@@ -210,6 +214,13 @@ void run(const PartitionCommand& command) {
     fs::remove_all(staged, ec);
     throw;
   }
+  for (std::size_t i = 0; i < result.parts.size(); ++i) {
+    if (!result.parts[i].first_layer) {
+      std::cerr << "splitprint: partition: note: part " << i << " (" << result.parts[i].volume
+                << " mm3) is thinner than --first-layer " << command.first_layer
+                << " mm whichever way it stands: a slicer may print nothing of it\n";
+    }
+  }
   if (command.json) {
     std::cout << summary.dump(1) << "\n";
   } else {
@@ -241,6 +252,12 @@ void add_partition_command(CLI::App& app) {
   sub->add_option("--tolerance", command->tolerance,
                   "strict (default: no face beyond θcrit) or paper (the authors' implementation's rule)")
       ->type_name("strict|paper");
+  sub->add_option("--first-layer", command->first_layer,
+                  "Give every part a first layer: islands at least MM thick (2 area / perimeter) 0.1 mm up "
+                  "after trimming at most 2 mm of its base; parts on thinner tips are cut (default 0: off; "
+                  "prepare uses 1.5 extrusion widths)")
+      ->check(CLI::NonNegativeNumber)
+      ->type_name("MM");
   sub->add_flag("--json", command->json, "Print partition.json on stdout");
   sub->callback([command] { run(*command); });
 }

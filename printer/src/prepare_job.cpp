@@ -1,6 +1,7 @@
 #include <splitprint/printer/prepare_job.hpp>
 
 #include <splitprint/core/errors.hpp>
+#include <splitprint/core/first_layer.hpp>
 #include <splitprint/core/mesh_io.hpp>
 #include <splitprint/core/orientation.hpp>
 #include <splitprint/core/partition.hpp>
@@ -134,52 +135,27 @@ core::Mesh placed(core::Mesh mesh, const Placement& placement) {
   return mesh;
 }
 
-// The islands of the part's section by the plane at height z (material seen from above): for each
-// outer loop, its area and length. Holes are left out, which overrates a ring's thickness a little.
-struct Island {
-  double area = 0.0;
-  double perimeter = 0.0;
-};
-
-std::vector<Island> section_islands(const core::Mesh& mesh, double z) {
-  std::vector<Island> islands;
-  for (const auto& loop : core::section_loops(mesh, core::Plane{core::Vec3::UnitZ(), z})) {
-    Island island;
-    for (std::size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
-      island.area += 0.5 * (loop[j].x() * loop[i].y() - loop[i].x() * loop[j].y());
-      island.perimeter += std::hypot(loop[i].x() - loop[j].x(), loop[i].y() - loop[j].y());
-    }
-    if (island.area > 0.0) islands.push_back(island);
-  }
-  return islands;
-}
-
-// A part that touches the bed at a point, an edge or a sliver (the partition only asks that it be
-// supported) has no first layer the slicer extrudes: PrusaSlicer then refuses the plate, or drops
-// the thin first island and prints the next layers in the air. Such a part gets its lowest `trim`
-// mm cut off: the least (in steps of a tenth of a layer, at most max_base_trim_layers layers) that
-// leaves every island of the first layer's section at least min_base_thickness extrusion widths
-// thick, measured as 2 · area ÷ perimeter (a strip's width, a disc's radius).
-constexpr int max_base_trim_layers = 10;
-constexpr double min_base_thickness = 1.5;
-// A part without such a base is left out when it is a crumb below this volume (a sliver the
+// A part without a first layer is left out when it is a crumb below this volume (a sliver the
 // partition left behind: nothing a printer could make); a larger one is an error.
 constexpr double max_skipped_volume_mm3 = 1.0;
 
+// A part that touches the bed at a point, an edge or a sliver has no first layer the slicer
+// extrudes: PrusaSlicer then refuses the plate, or drops the thin first island and prints the next
+// layers in the air. The partition stands or cuts parts so that at most max_base_trim_layers layers
+// of the base must go (trimmed() below) for every island of the first layer's section to be
+// min_base_thickness extrusion widths thick.
+constexpr int max_base_trim_layers = 10;
+constexpr double min_base_thickness = 1.5;
+
 }  // namespace
 
-std::optional<double> base_trim(const core::Mesh& mesh, const PrinterProfile& profile) {
-  const double first_layer_middle = profile.layer_height / 2.0;
-  const double extrusion_width = 1.125 * profile.nozzle_diameter;  // PrusaSlicer's default
-  const double step = profile.layer_height / 10.0;
-  for (int k = 0; k <= 10 * max_base_trim_layers; ++k) {
-    const std::vector<Island> islands = section_islands(mesh, k * step + first_layer_middle);
-    const bool thick_enough = !islands.empty() && std::all_of(islands.begin(), islands.end(), [&](const Island& i) {
-      return 2.0 * i.area / i.perimeter >= min_base_thickness * extrusion_width;
-    });
-    if (thick_enough) return k * step;
-  }
-  return std::nullopt;
+core::FirstLayerRule first_layer_rule(const PrinterProfile& profile) {
+  core::FirstLayerRule rule;
+  rule.min_thickness = min_base_thickness * 1.125 * profile.nozzle_diameter;  // PrusaSlicer's default width
+  rule.probe_height = profile.layer_height / 2.0;
+  rule.max_trim = max_base_trim_layers * profile.layer_height;
+  rule.step = profile.layer_height / 10.0;
+  return rule;
 }
 
 namespace {
@@ -279,6 +255,7 @@ core::PartitionResult partition(const core::Mesh& mesh, const PrinterProfile& pr
   // Parts must fit inside the bed's margins, where the layout may put them.
   partition_options.bed = {profile.bed_x - 2.0 * options.edge_margin, profile.bed_y - 2.0 * options.edge_margin,
                            profile.build_height};
+  partition_options.first_layer = first_layer_rule(profile);
   partition_options.progress = progress.span(0.0, partition_share);
   core::PartitionResult result = core::partition_mesh(mesh, partition_options);
   if (!result.found()) {
@@ -420,7 +397,7 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
     const core::PartitionPart& part = partitioned.parts[i];
     const std::string file = numbered("part-%03zu.stl", i);
     core::write_stl_binary(folder / file, part.mesh);
-    const std::optional<double> trim = base_trim(part.mesh, profile);
+    const std::optional<double> trim = core::first_layer_trim(part.mesh, first_layer_rule(profile));
     job.parts.push_back({file, part.volume, part.overhang_area, trim.value_or(0.0), !trim, part.to_print,
                          part.build_direction, {}, ridge_count(part.mesh, theta_crit_deg)});
     if (!trim && part.volume >= max_skipped_volume_mm3) {

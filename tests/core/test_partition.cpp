@@ -6,6 +6,7 @@
 #include "shapes.hpp"
 
 #include <splitprint/core/errors.hpp>
+#include <splitprint/core/first_layer.hpp>
 #include <splitprint/core/partition.hpp>
 #include <splitprint/core/printability.hpp>
 
@@ -240,6 +241,32 @@ TEST(PostProcess, APartOnACornerIsStoodOnItsBroadestFace) {
   ASSERT_EQ(settled.size(), 1u);
   EXPECT_NEAR(resting_area(settled[0]->mesh, *settled[0]->build_direction), 200.0, 1e-9);
   EXPECT_NEAR(std::abs(settled[0]->build_direction->z()), 1.0, 1e-12);
+}
+
+// A double cone of 45° flanks prints only standing on a tip, whole. With the rule, the partition
+// cuts the lower tip off where the section is thick: the rest stands on the cap, the tip (turned
+// over) on its own, and every part has a first layer within the trim.
+TEST(PartitionFirstLayer, ADoubleConeOnItsTipIsCutForAFirstLayer) {
+  const Mesh spinning_top = test::bicone(10, 10, 10, 64);
+  PartitionOptions options;
+  options.theta_crit_deg = 150;
+  options.cut_budget = 50;
+  options.threads = 1;
+  const PartitionResult whole = partition_mesh(spinning_top, options);
+  ASSERT_EQ(whole.parts.size(), 1u);
+  EXPECT_LT(whole.parts[0].base_area, 1e-9);
+
+  options.first_layer.min_thickness = 3.0;  // a 3 mm radius: out of reach of the 2 mm trim
+  const PartitionResult cut = partition_mesh(spinning_top, options);
+  expect_valid_partition(spinning_top, cut, 150, options.bed);
+  ASSERT_EQ(cut.parts.size(), 2u);
+  for (const PartitionPart& part : cut.parts) {
+    const auto trim = first_layer_trim(part.mesh, options.first_layer);
+    ASSERT_TRUE(trim);
+    EXPECT_EQ(*trim, 0.0);  // both stand on the cap
+    EXPECT_GT(part.base_area, 28.0);  // at least the 3 mm-radius disc
+  }
+  EXPECT_GT(cut.cuts, whole.cuts);
 }
 
 TEST(Partition, Table1ParametersFollowThetaAndBudget) {

@@ -3,12 +3,14 @@
 
 #include "paths.hpp"
 
+#include <splitprint/core/first_layer.hpp>
 #include <splitprint/core/mesh_io.hpp>
 #include <splitprint/core/partition.hpp>
 #include <splitprint/core/printability.hpp>
 #include <splitprint/core/validate.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <fstream>
 
@@ -19,6 +21,7 @@ struct ModelCase {
   const char* file;
   double theta;
   int cuts;
+  double first_layer = 0.0;  // --first-layer MM
 };
 
 class PartitionModels : public ::testing::TestWithParam<ModelCase> {};
@@ -31,7 +34,7 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
   std::string output;
   const std::string command = test::cli_path().string() + " partition " + path.string() + " --theta " +
                               std::to_string(c.theta) + " --size 150 --cuts " + std::to_string(c.cuts) +
-                              " --seed 1 --out " + out.string();
+                              " --seed 1 --first-layer " + std::to_string(c.first_layer) + " --out " + out.string();
   ASSERT_EQ(test::run_command(command, &output), 0) << output;
 
   // Our own properties, on the parts as written, judged with the whole model's numerical
@@ -39,7 +42,12 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
   Mesh input = load_mesh(out / "preview.ply").mesh;
   PrintabilityTolerance tolerance = PrintabilityTolerance::strict();
   tolerance.length_scale = bounding_box(input).diagonal();
+  FirstLayerRule first_layer;
+  first_layer.min_thickness = c.first_layer;
+  std::ifstream summary_file(out / "partition.json");
+  const nlohmann::json summary = nlohmann::json::parse(summary_file);
   double total = 0.0;
+  double without_first_layer = 0.0;
   for (int i = 0;; ++i) {
     char name[32];
     std::snprintf(name, sizeof name, "part-%03d.stl", i);
@@ -49,9 +57,14 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
     EXPECT_NEAR(bounding_box(part.mesh).min.z(), 0.0, 1e-4) << name;
     EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta, tolerance).printable) << name;
     EXPECT_TRUE(fits_build_volume(part.mesh, BuildVolume{})) << name;
+    // partition.json says which parts have no first layer: slivers thin all over, which stay rare.
+    const bool has_first_layer = !first_layer.active() || first_layer_trim(part.mesh, first_layer).has_value();
+    EXPECT_EQ(summary["parts"][i]["first_layer"].get<bool>(), has_first_layer) << name;
+    if (!has_first_layer) without_first_layer += signed_volume(part.mesh);
     total += signed_volume(part.mesh);
   }
   EXPECT_NEAR(total, signed_volume(input), 2e-3 * signed_volume(input));
+  EXPECT_LT(without_first_layer, 1e-4 * signed_volume(input));
 
   // The independent checker (preview.ply is the scaled input the matrices map from).
   const std::string verify = test::shared_path("tools/verify-partition").string() + " " + (out / "preview.ply").string() +
@@ -62,6 +75,8 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
 INSTANTIATE_TEST_SUITE_P(Shared, PartitionModels,
                          ::testing::Values(ModelCase{"paper/homer.obj", 150, 200}, ModelCase{"cad/bracket.stl", 150, 200},
                                            ModelCase{"paper/octopus.obj", 150, 300},
+                                           // tentacle tips left standing on their points are cut
+                                           ModelCase{"paper/octopus.obj", 150, 300, 0.675},
                                            // a cut just outside the snapping distance of a vertex
                                            // used to leave needle triangles here
                                            ModelCase{"cad/iron1.obj", 150, 200}));

@@ -108,38 +108,14 @@ TEST_F(PrepareJob, JackIsCutAndEveryPlateIsSupportFree) {
   EXPECT_EQ(json["supported"]["plates"], 1);
 }
 
-core::Mesh posed(const core::Mesh& mesh, const core::Vec3& build_direction) {
-  const Eigen::Matrix4d pose = core::print_pose(mesh, build_direction.normalized(), {250, 210, 210});
-  core::Mesh out = mesh;
-  core::transform(out, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
-  return out;
-}
-
-TEST(BaseTrim, FlatBaseNeedsNone) {
-  const auto trim = base_trim(test::box(10, 10, 10), mk3s());
-  ASSERT_TRUE(trim);
-  EXPECT_EQ(*trim, 0.0);
-}
-
-// The jack on a corner (every face then leans by 54.7°): a point has no first layer, so the base
-// is cut until the section is 1.5 beads thick; its radius grows by about a millimetre per mm.
-TEST(BaseTrim, PartOnACornerIsTrimmedToAFirstLayer) {
-  const auto trim = base_trim(posed(test::jack(25), {1, 1, 1}), mk3s());
-  ASSERT_TRUE(trim);
-  EXPECT_GT(*trim, 0.2);
-  EXPECT_LT(*trim, 2.0);
-}
-
-// An upward spike stands on its base; a downward one on its tip needs its point cut off.
-TEST(BaseTrim, ConeTipIsTrimmedAndSliverIsHopeless) {
-  const auto on_base = base_trim(test::upward_cone(5, 10, 48), mk3s());
-  ASSERT_TRUE(on_base);
-  EXPECT_EQ(*on_base, 0.0);
-  const auto on_tip = base_trim(test::downward_cone(5, 10, 48), mk3s());
-  ASSERT_TRUE(on_tip);
-  EXPECT_GT(*on_tip, 0.5);
-  // A 0.3 mm thin plate standing on its edge never gets thick enough.
-  EXPECT_FALSE(base_trim(posed(test::box(10, 0.3, 10), {0, 0, 1}), mk3s()));
+// PrusaSlicer's default extrusion width is 1.125 nozzles; the first layer's middle is half a layer up,
+// and at most 10 layers may be trimmed.
+TEST(FirstLayerRule, FollowsTheProfile) {
+  const core::FirstLayerRule rule = first_layer_rule(mk3s());
+  EXPECT_NEAR(rule.min_thickness, 1.5 * 1.125 * mk3s().nozzle_diameter, 1e-12);
+  EXPECT_NEAR(rule.probe_height, mk3s().layer_height / 2.0, 1e-12);
+  EXPECT_NEAR(rule.max_trim, 10.0 * mk3s().layer_height, 1e-12);
+  EXPECT_NEAR(rule.step, mk3s().layer_height / 10.0, 1e-12);
 }
 
 TEST_F(PrepareJob, SlicerFailureLeavesNoFolder) {

@@ -264,6 +264,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     if (options.progress && !options.progress(1.0, "post-processing")) throw Cancelled();
     best = partition::post_process(std::move(best), base_settings, kRetractionMm, result.cuts);
   }
+  if (options.first_layer.active()) best = partition::give_first_layers(best, base_settings, options.first_layer, result.cuts);
 
   std::stable_sort(best.begin(), best.end(), [](const auto& a, const auto& b) { return a->volume > b->volume; });
   for (const auto& leaf : best) {
@@ -278,6 +279,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     part.overhang_area = report.overhang_area;
     part.weighted_violation_area = report.weighted_violation_area;
     part.base_area = resting_area(part.mesh, Vec3::UnitZ());
+    part.first_layer = !options.first_layer.active() || first_layer_trim(part.mesh, options.first_layer).has_value();
     result.parts.push_back(std::move(part));
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -5,6 +5,7 @@
 #include "resting_regions.hpp"
 
 #include <splitprint/core/errors.hpp>
+#include <splitprint/core/first_layer.hpp>
 #include <splitprint/core/orientation.hpp>
 #include <splitprint/core/plane_cut.hpp>
 
@@ -17,11 +18,15 @@ namespace splitprint::core::partition {
 
 namespace {
 
-bool fits(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
+Mesh posed_along(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
   Mesh posed = mesh;
   const Eigen::Matrix4d pose = print_pose(mesh, direction, bed);
   transform(posed, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
-  return fits_build_volume(posed, bed);
+  return posed;
+}
+
+bool fits(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
+  return fits_build_volume(posed_along(mesh, direction, bed), bed);
 }
 
 bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings) {
@@ -404,7 +409,97 @@ NodePtr settle_on_broadest_base(const NodePtr& leaf, const SearchSettings& setti
   return leaf;
 }
 
+bool has_first_layer(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings,
+                     const FirstLayerRule& rule) {
+  return first_layer_trim(posed_along(mesh, direction, settings.bed), rule).has_value();
+}
+
+// A direction the piece prints from with a first layer: the hints, then its broadest flat regions.
+constexpr int kFlatRegionsTried = 8;
+
+std::optional<Vec3> first_layer_direction(const Mesh& mesh, std::span<const Vec3> hints,
+                                          const SearchSettings& settings, const FirstLayerRule& rule) {
+  auto good = [&](const Vec3& d) { return printable_from(mesh, d, settings) && has_first_layer(mesh, d, settings, rule); };
+  for (const Vec3& d : hints) {
+    if (good(d)) return d;
+  }
+  const std::vector<RestingCandidate> regions = resting_candidates(mesh, 0.0);
+  for (std::size_t i = 0; i < regions.size() && i < kFlatRegionsTried; ++i) {
+    if (good(regions[i].direction)) return regions[i].direction;
+  }
+  return std::nullopt;
+}
+
+// Cutting a part on a thin tip across its build direction, at a height where its section is thick:
+// the part above stands on the cap; the tips below, turned over, stand on theirs. Heights from just
+// above what trimming reaches up to half the part's height are tried, lowest first.
+constexpr int kFirstLayerCutsTried = 6;
+constexpr int kFirstLayerHeightSteps = 100;
+
+std::vector<NodePtr> cut_for_first_layer(const NodePtr& leaf, const SearchSettings& settings,
+                                         const FirstLayerRule& rule, int& cuts_done) {
+  const Vec3 d = *leaf->build_direction;
+  const Mesh posed = posed_along(leaf->mesh, d, settings.bed);
+  const double height = bounding_box(posed).max.z();
+  double lowest = std::numeric_limits<double>::infinity();
+  for (auto v : leaf->mesh.vertices()) lowest = std::min(lowest, d.dot(leaf->mesh.point(v)));
+  const double step = std::max(rule.step, height / kFirstLayerHeightSteps);
+  const double length_scale =
+      settings.ctx.tolerance.length_scale > 0.0 ? settings.ctx.tolerance.length_scale : settings.ctx.model_size;
+  int tried = 0;
+  for (double z = rule.probe_height + rule.max_trim; z < 0.5 * height && tried < kFirstLayerCutsTried; z += step) {
+    if (!thick_section(posed, z, rule.min_thickness)) continue;
+    ++tried;
+    ++cuts_done;
+    const Plane plane{d, lowest + z};
+    CutResult result;
+    try {
+      result = plane_cut(leaf->mesh, plane);
+    } catch (const InvalidMesh&) {
+      continue;
+    }
+    if (result.below.empty() || has_needle_at(result, plane, length_scale)) continue;
+    std::vector<NodePtr> pieces;
+    auto add = [&](Mesh mesh, const Vec3& hint) {
+      const std::optional<Vec3> direction = first_layer_direction(mesh, std::span(&hint, 1), settings, rule);
+      if (!direction) return false;
+      auto node = std::make_shared<Node>();
+      node->build_direction = direction;
+      node->volume = signed_volume(mesh);
+      node->mesh = std::move(mesh);
+      node->parent = leaf;
+      node->cut = plane;
+      pieces.push_back(std::move(node));
+      return true;
+    };
+    bool all = true;
+    for (Mesh& piece : result.above) all = all && add(std::move(piece), d);
+    for (Mesh& piece : result.below) all = all && add(std::move(piece), -d);
+    if (all) return pieces;
+  }
+  return {leaf};
+}
+
 }  // namespace
+
+std::vector<NodePtr> give_first_layers(const std::vector<NodePtr>& leaves, const SearchSettings& settings,
+                                       const FirstLayerRule& rule, int& cuts_done) {
+  std::vector<NodePtr> out;
+  for (const NodePtr& leaf : leaves) {
+    if (has_first_layer(leaf->mesh, *leaf->build_direction, settings, rule)) {
+      out.push_back(leaf);
+      continue;
+    }
+    if (const auto d = first_layer_direction(leaf->mesh, {}, settings, rule)) {
+      auto turned = std::make_shared<Node>(*leaf);
+      turned->build_direction = d;
+      out.push_back(std::move(turned));
+      continue;
+    }
+    for (NodePtr& piece : cut_for_first_layer(leaf, settings, rule, cuts_done)) out.push_back(std::move(piece));
+  }
+  return out;
+}
 
 std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings) {
   auto node = std::make_shared<Node>();

@@ -90,4 +90,11 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
 std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
                                   int& cuts_done);
 
+// Leaves without a first layer under FirstLayerRule: a part on a tip or an edge is turned onto a flat
+// region that gives one, or else cut across its build direction where the section is thick enough,
+// each piece then standing on the cap. A leaf nothing helps is kept as it is. Adds the cuts
+// made to `cuts_done`.
+std::vector<NodePtr> give_first_layers(const std::vector<NodePtr>& leaves, const SearchSettings& settings,
+                                       const FirstLayerRule& rule, int& cuts_done);
+
 }  // namespace splitprint::core::partition

@@ -4,6 +4,7 @@
 // then merging and plane retraction (§4.5). Every part fits the build volume and is printable at
 // θcrit from its own build direction.
 
+#include <splitprint/core/first_layer.hpp>
 #include <splitprint/core/mesh.hpp>
 #include <splitprint/core/printability.hpp>
 #include <splitprint/core/progress.hpp>
@@ -42,6 +43,9 @@ struct PartitionOptions {
   bool paper_tolerance = false;  // PrintabilityTolerance::paper(longest side) instead of strict
   BuildVolume bed;
   bool post_process = true;      // §4.5 merge and retraction
+  // When active, post-processing stands or cuts each part so it has a first layer (first_layer.hpp):
+  // a part left on a tip too thin is cut across its build direction, and the tip printed upside down.
+  FirstLayerRule first_layer;
   ProgressCallback progress;     // fraction of the cut budget used; "best N parts" in the stage
 };
 
@@ -53,6 +57,9 @@ struct PartitionPart {
   double base_area = 0.0;         // area of the faces on the bed
   double overhang_area = 0.0;     // area of faces beyond θcrit (non-zero only with paper tolerance)
   double weighted_violation_area = 0.0;
+  // Whether the part has a first layer under PartitionOptions::first_layer (always, when that rule
+  // is off). A sliver thinner than the rule all over has none whichever way it stands.
+  bool first_layer = true;
 };
 
 struct PartitionResult {

@@ -6,6 +6,7 @@
 // part-NNN.stl, job.json; docs/PREPARE.md describes them), written beside the target and renamed
 // into place only when complete. Used by `splitprint prepare` and meant for the daemon.
 
+#include <splitprint/core/first_layer.hpp>
 #include <splitprint/core/mesh.hpp>
 #include <splitprint/core/progress.hpp>
 #include <splitprint/printer/bed_layout.hpp>
@@ -123,10 +124,10 @@ struct PreparedJob {
   std::optional<SupportedBaseline> supported;  // when compare_supported
 };
 
-// How much of a part's base (in its print pose, resting on z = 0) must be cut off for the slicer
-// to have a first layer: 0 when its first-layer section is thick enough, nullopt when no trim up to
-// 10 layers makes it so (docs/PREPARE.md, "Bases").
-std::optional<double> base_trim(const core::Mesh& posed, const PrinterProfile& profile);
+// What a part's base must give the profile's slicer for a first layer: islands 1.5 extrusion widths
+// thick in the first layer's middle, after trimming at most 10 layers off (docs/PREPARE.md, "Bases").
+// prepare partitions with this rule and trims each part's base by core::first_layer_trim.
+core::FirstLayerRule first_layer_rule(const PrinterProfile& profile);
 
 // `mesh` in millimetres. Writes `out_dir` (replacing an earlier prepare output there, never
 // anything else) only when every step succeeded.
