@@ -28,6 +28,7 @@ struct PrepareCommand {
   double theta_crit_deg = 0.0;  // 0: the profile's
   int cuts = 0;
   std::uint64_t seed = 1;
+  int attempts = 3;
   int threads = 0;
   double gap = 5.0;
   bool no_supported = false;
@@ -60,6 +61,17 @@ void print_summary(const printer::PreparedJob& job) {
                 plate.filament_mm, c.support_free() ? "support-free" : "OVERHANGS", c.unsupported_mm, c.violations,
                 c.longest_run_mm);
   }
+  if (job.attempts.size() > 1) {
+    std::printf("  partition seed %llu kept, of %zu tried:", static_cast<unsigned long long>(job.seed), job.attempts.size());
+    for (const auto& a : job.attempts) {
+      if (!a.error.empty())
+        std::printf(" seed %llu failed (%s);", static_cast<unsigned long long>(a.seed), a.error.c_str());
+      else
+        std::printf(" seed %llu %s (longest run %.2f mm);", static_cast<unsigned long long>(a.seed),
+                    a.support_free ? "support-free" : "overhangs", a.longest_run_mm);
+    }
+    std::printf("\n");
+  }
   for (const auto& part : job.parts) {
     if (part.ridges > 0)
       std::printf("  note: %s has %d sharp ridges leaning beyond theta_crit (the slicer may lay strands in the air "
@@ -88,6 +100,7 @@ void run(const PrepareCommand& command) {
   if (command.theta_crit_deg != 0.0) options.theta_crit_deg = command.theta_crit_deg;
   options.cut_budget = command.cuts;
   options.seed = command.seed;
+  options.attempts = command.attempts;
   options.threads = command.threads;
   options.gap = command.gap;
   options.compare_supported = !command.no_supported;
@@ -124,6 +137,10 @@ void add_prepare_command(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->type_name("N");
   sub->add_option("--seed", command->seed, "Partition random seed")->type_name("S");
+  sub->add_option("--attempts", command->attempts,
+                  "Partition seeds tried (--seed, --seed + 1, ...) until every plate is support-free (default 3)")
+      ->check(CLI::PositiveNumber)
+      ->type_name("N");
   sub->add_option("--threads", command->threads, "Partition search threads (default: every core)")
       ->check(CLI::NonNegativeNumber)
       ->type_name("N");

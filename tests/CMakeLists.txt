@@ -56,3 +56,4 @@ splitprint_test(test_printcore_interop e2e/test_printcore_interop.cpp LIBS split
 splitprint_test(test_partition_models core/test_partition_models.cpp SLOW LIBS nlohmann_json::nlohmann_json)
 splitprint_test(test_prepare_job printer/test_prepare_job.cpp LIBS splitprint::printer nlohmann_json::nlohmann_json)
 splitprint_test(test_cmd_prepare cli/test_cmd_prepare.cpp LIBS nlohmann_json::nlohmann_json)
+splitprint_test(test_cmd_prepare_models cli/test_cmd_prepare_models.cpp SLOW LIBS nlohmann_json::nlohmann_json)

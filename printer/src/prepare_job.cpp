@@ -68,8 +68,8 @@ class JobProgress {
 // An unsupported run this many extrusion widths long or shorter counts as bridged (docs/PREPARE.md).
 constexpr double bridgeable_run_widths = 3.0;
 
-constexpr double partition_share = 0.5;   // of the job's progress
-constexpr double supported_share = 0.15;  // the comparison slice at the end
+constexpr double supported_share = 0.15;         // the comparison slice at the end of the job's progress
+constexpr double attempt_partition_share = 0.6;  // of an attempt's progress: the rest is slicing
 
 std::string numbered(const char* pattern, std::size_t n) {
   char name[48];
@@ -246,17 +246,17 @@ Result<SliceResult> slice_meshes(const std::vector<core::Mesh>& meshes, const Pr
 }
 
 core::PartitionResult partition(const core::Mesh& mesh, const PrinterProfile& profile, const PrepareOptions& options,
-                                double theta_crit_deg, const JobProgress& progress) {
+                                std::uint64_t seed, double theta_crit_deg, const JobProgress& progress) {
   core::PartitionOptions partition_options;
   partition_options.theta_crit_deg = theta_crit_deg;
   partition_options.cut_budget = options.cut_budget;
-  partition_options.seed = options.seed;
+  partition_options.seed = seed;
   partition_options.threads = options.threads;
   // Parts must fit inside the bed's margins, where the layout may put them.
   partition_options.bed = {profile.bed_x - 2.0 * options.edge_margin, profile.bed_y - 2.0 * options.edge_margin,
                            profile.build_height};
   partition_options.first_layer = first_layer_rule(profile);
-  partition_options.progress = progress.span(0.0, partition_share);
+  partition_options.progress = progress.span(0.0, attempt_partition_share);
   core::PartitionResult result = core::partition_mesh(mesh, partition_options);
   if (!result.found()) {
     throw JobFailed{prepare_error(PrepareErrc::no_partition,
@@ -359,7 +359,15 @@ nlohmann::json job_json(const PreparedJob& job, const PrinterProfile& profile, c
                            {"filament_cm3", job.filament_cm3},
                            {"support_free", job.support_free}}},
                          {"partition",
-                          {{"cuts", job.cuts}, {"seconds", job.partition_seconds}, {"seed", options.seed}}}};
+                          {{"cuts", job.cuts}, {"seconds", job.partition_seconds}, {"seed", job.seed}}}};
+  json["attempts"] = nlohmann::json::array();
+  for (const PrepareAttempt& a : job.attempts) {
+    json["attempts"].push_back({{"seed", a.seed},
+                                {"parts", a.parts},
+                                {"support_free", a.support_free},
+                                {"longest_run_mm", a.longest_run_mm},
+                                {"error", a.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.error)}});
+  }
   if (job.supported) {
     const SupportedBaseline& s = *job.supported;
     json["supported"] = {{"build_direction", vector_json(s.build_direction)},
@@ -382,12 +390,14 @@ void write_text_file(const fs::path& path, const std::string& text) {
   if (!out) throw JobFailed{prepare_error(PrepareErrc::unwritable, "cannot write " + path.string())};
 }
 
-// Every step, writing into `folder` (the staging folder).
-PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, const PrepareOptions& options,
-                      double theta_crit_deg, const fs::path& folder, const JobProgress& progress) {
+// One attempt: partition with `seed`, lay out, slice and check the plates, writing the parts and
+// plates into `folder`.
+PreparedJob build_attempt(const core::Mesh& mesh, const PrinterProfile& profile, const PrepareOptions& options,
+                          std::uint64_t seed, double theta_crit_deg, const fs::path& folder, const JobProgress& progress) {
   PreparedJob job;
   job.theta_crit_deg = theta_crit_deg;
-  const core::PartitionResult partitioned = partition(mesh, profile, options, theta_crit_deg, progress);
+  job.seed = seed;
+  const core::PartitionResult partitioned = partition(mesh, profile, options, seed, theta_crit_deg, progress);
   job.cuts = partitioned.cuts;
   job.partition_seconds = partitioned.seconds;
 
@@ -416,11 +426,10 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
 
   const fs::path scratch = folder / ".slicer-input";
   fs::create_directory(scratch);
-  const double plate_share = (1.0 - partition_share - (options.compare_supported ? supported_share : 0.0)) /
-                             static_cast<double>(layout->plates.size());
+  const double plate_share = (1.0 - attempt_partition_share) / static_cast<double>(layout->plates.size());
   job.print_time_s = 0.0;
   for (std::size_t p = 0; p < layout->plates.size(); ++p) {
-    const double begin = partition_share + plate_share * static_cast<double>(p);
+    const double begin = attempt_partition_share + plate_share * static_cast<double>(p);
     progress.at(begin, "slicing plate " + std::to_string(p));
     PreparedPlate plate{numbered("plate-%zu.gcode", p), {}, layout->plates[p].fill_ratio, {}, 0.0, {}};
     for (const int k : layout->plates[p].parts) plate.parts.push_back(printed[k]);
@@ -445,12 +454,63 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
   job.filament_cm3 = job.filament_mm * std::numbers::pi * radius * radius / 1000.0;
   job.support_free = true;
   for (const PreparedPlate& plate : job.plates) job.support_free = job.support_free && plate.check.support_free();
+  fs::remove_all(scratch);
+  return job;
+}
+
+double longest_run(const PreparedJob& job) {
+  double longest = 0.0;
+  for (const PreparedPlate& plate : job.plates) longest = std::max(longest, plate.check.longest_run_mm);
+  return longest;
+}
+
+// The partition is randomised and a slicer's handling of thin features is not the mesh check's, so a
+// job whose plates are not support-free (or whose partition failed) is tried again with the next
+// seed, up to options.attempts. The first support-free job is kept, else the one whose longest
+// unsupported run is shortest. Every step writes into `folder` (the staging folder).
+PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, const PrepareOptions& options,
+                      double theta_crit_deg, const fs::path& folder, const JobProgress& progress) {
+  const double attempts_end = 1.0 - (options.compare_supported ? supported_share : 0.0);
+  std::vector<PrepareAttempt> tried;
+  std::optional<PreparedJob> best;
+  std::optional<JobFailed> last_failure;
+  for (int k = 0; k < std::max(1, options.attempts) && !(best && best->support_free); ++k) {
+    const std::uint64_t seed = options.seed + static_cast<std::uint64_t>(k);
+    const fs::path attempt_folder = folder / numbered(".attempt-%zu", static_cast<std::size_t>(k));
+    fs::create_directory(attempt_folder);
+    // Progress runs over the first attempt; retries hold it there and name their seed.
+    const std::string retry = k == 0 ? "" : "seed " + std::to_string(seed) + ": ";
+    const core::ProgressCallback attempt_callback = [&](double fraction, std::string_view stage) {
+      const double overall = k == 0 ? fraction * attempts_end : attempts_end;
+      return !options.progress || options.progress(fraction < 0 ? -1.0 : overall, retry + std::string(stage));
+    };
+    const JobProgress attempt_progress(attempt_callback);
+    try {
+      PreparedJob job = build_attempt(mesh, profile, options, seed, theta_crit_deg, attempt_folder, attempt_progress);
+      tried.push_back({seed, static_cast<int>(job.parts.size()), job.support_free, longest_run(job), ""});
+      if (!best || job.support_free || longest_run(job) < longest_run(*best)) best = std::move(job);
+    } catch (const JobFailed& failed) {
+      const PrepareErrc code = static_cast<PrepareErrc>(failed.error.code.value());
+      if (code != PrepareErrc::no_partition && code != PrepareErrc::no_first_layer) throw;
+      tried.push_back({seed, 0, false, 0.0, failed.error.message});
+      last_failure = failed;
+    }
+  }
+  if (!best) throw *last_failure;
+  PreparedJob job = std::move(*best);
+  job.attempts = std::move(tried);
+  const fs::path chosen = folder / numbered(".attempt-%zu", static_cast<std::size_t>(job.seed - options.seed));
+  for (const auto& entry : fs::directory_iterator(chosen)) fs::rename(entry.path(), folder / entry.path().filename());
+  for (int k = 0; k < std::max(1, options.attempts); ++k)
+    fs::remove_all(folder / numbered(".attempt-%zu", static_cast<std::size_t>(k)));
 
   if (options.compare_supported) {
     progress.at(1.0 - supported_share, "slicing the whole model with support");
+    const fs::path scratch = folder / ".slicer-input";
+    fs::create_directory(scratch);
     job.supported = slice_supported(mesh, profile, options, theta_crit_deg, folder, scratch);
+    fs::remove_all(scratch);
   }
-  fs::remove_all(scratch);
   write_text_file(folder / "job.json", job_json(job, profile, options).dump(1) + "\n");
   progress.at(1.0, "done");
   return job;

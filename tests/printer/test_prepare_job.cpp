@@ -77,6 +77,9 @@ TEST_F(PrepareJob, JackIsCutAndEveryPlateIsSupportFree) {
   EXPECT_GT(*job->print_time_s, 60.0);
   EXPECT_GT(job->filament_mm, 100.0);
   EXPECT_EQ(entries(dir_.path()), std::vector<fs::path>{"job"});  // no staging folder left
+  ASSERT_EQ(job->attempts.size(), 1u);  // support-free at once: no retry
+  EXPECT_EQ(job->seed, 1u);
+  EXPECT_TRUE(job->attempts[0].support_free);
 
   for (const auto& part : job->parts) EXPECT_TRUE(fs::file_size(out / part.file) > 84) << part.file;
   EXPECT_GT(fs::file_size(out / "plate-0.gcode"), 1000u);
@@ -95,6 +98,9 @@ TEST_F(PrepareJob, JackIsCutAndEveryPlateIsSupportFree) {
   EXPECT_TRUE(json["plates"][0]["analysis"]["support_free"].get<bool>());
   EXPECT_DOUBLE_EQ(json["total"]["filament_mm"].get<double>(), job->filament_mm);
   EXPECT_EQ(json["theta_crit_deg"].get<double>(), 120.0);
+  EXPECT_EQ(json["partition"]["seed"], 1);
+  ASSERT_EQ(json["attempts"].size(), 1u);
+  EXPECT_EQ(json["attempts"][0]["parts"].get<std::size_t>(), job->parts.size());
   EXPECT_EQ(json["plates"][0]["analysis"]["theta_crit_deg"].get<double>(), 120.0);
 
   // The comparison: one piece with support costs more filament, and its overhang faces are counted.
@@ -126,6 +132,25 @@ TEST_F(PrepareJob, SlicerFailureLeavesNoFolder) {
   EXPECT_EQ(job.error().code, PrepareErrc::slice_failed);
   EXPECT_NE(job.error().message.find("plate-0.gcode"), std::string::npos) << job.error().message;
   EXPECT_TRUE(entries(dir_.path()).empty());
+}
+
+// A spike 1 mm across has no first layer whichever way it stands and nothing to cut off for one:
+// every seed is tried, each named in the progress, and the job is refused with nothing written.
+TEST(PrepareJobRequest, EverySeedWithoutAFirstLayerIsRefused) {
+  test::TempDir dir;
+  PrepareOptions options = small_job("spike");
+  options.attempts = 2;
+  std::vector<std::string> stages;
+  options.progress = [&](double, std::string_view stage) {
+    stages.emplace_back(stage);
+    return true;
+  };
+  const auto job = prepare_job(test::downward_cone(0.5, 12, 48), mk3s(), dir.path() / "job", options);
+  ASSERT_FALSE(job);
+  EXPECT_EQ(job.error().code, PrepareErrc::no_first_layer);
+  EXPECT_NE(job.error().message.find("part-000.stl"), std::string::npos) << job.error().message;
+  EXPECT_TRUE(std::any_of(stages.begin(), stages.end(), [](const std::string& s) { return s.rfind("seed 2: ", 0) == 0; }));
+  EXPECT_TRUE(entries(dir.path()).empty());
 }
 
 TEST(PrepareJobRequest, CancelledLeavesNothing) {

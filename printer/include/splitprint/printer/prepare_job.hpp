@@ -43,6 +43,9 @@ struct PrepareOptions {
   std::optional<double> theta_crit_deg;   // absent: the profile's
   int cut_budget = 0;                     // 0: the partition's default
   std::uint64_t seed = 1;
+  // Partitions tried (seeds seed, seed + 1, …) until every plate is support-free; the first such job
+  // is kept, else the one with the shortest longest unsupported run.
+  int attempts = 3;
   int threads = 0;                        // partition search threads; 0: every core
   double gap = 5.0;                       // mm between parts on a plate
   double edge_margin = 2.0;               // mm kept clear at the bed's edges
@@ -110,8 +113,20 @@ struct SupportedBaseline {
   std::string error;                    // why it could not be sliced (then no file), else empty
 };
 
+// One partition seed's outcome: its parts and the plates' verdict, or why it failed (no partition, or
+// a part without a first layer).
+struct PrepareAttempt {
+  std::uint64_t seed = 0;
+  int parts = 0;
+  bool support_free = false;
+  double longest_run_mm = 0.0;  // the longest joined unsupported run over its plates
+  std::string error;            // empty unless it failed
+};
+
 struct PreparedJob {
   std::filesystem::path folder;
+  std::uint64_t seed = 0;              // the partition seed of the job kept
+  std::vector<PrepareAttempt> attempts;
   double theta_crit_deg = 0.0;
   std::vector<PreparedPart> parts;
   std::vector<PreparedPlate> plates;
