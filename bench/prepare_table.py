@@ -47,8 +47,10 @@ def row(name, job, wall):
         supported = [hours(s["print_time_s"]), metres(s["filament_mm"]), str(s["plates"]),
                      f"{s['support_contact_area_mm2']:.0f} mm² ({share:.1f}%)"]
     parts = f"{len(job['parts'])}" + (f" ({skipped} crumb left out)" if skipped else "")
+    attempts = job.get("attempts", [])
+    seed = f"{job['partition']['seed']} of {len(attempts)} tried" if attempts else str(job["partition"]["seed"])
     verdict = "yes" if total["support_free"] else "**no**"
-    return ([name, parts, str(trimmed), str(total["plates"]), hours(total["print_time_s"]),
+    return ([name, parts, seed, str(trimmed), str(total["plates"]), hours(total["print_time_s"]),
              metres(total["filament_mm"]), f"{unsupported:.1f} mm of {checked / 1000:.0f} m, longest {longest:.2f} mm",
              verdict, f"{sum(p['overhang_area_mm2'] for p in job['parts']):.0f} mm²"] + supported + [f"{wall:.0f} s"])
 
@@ -67,7 +69,7 @@ def main():
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    header = ["model", "parts", "trimmed bases", "plates", "time", "filament", "unsupported (analyser)",
+    header = ["model", "parts", "seed", "trimmed bases", "plates", "time", "filament", "unsupported (analyser)",
               "support-free", "support contact", "time", "filament", "plates", "support contact", "prepare wall time"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for name in args.models:

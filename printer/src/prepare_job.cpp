@@ -267,13 +267,34 @@ core::PartitionResult partition(const core::Mesh& mesh, const PrinterProfile& pr
   return result;
 }
 
+// The surface support holds up: the faces beyond θcrit, and the faces around unsupported local
+// minima (a support tower props those up too), each counted once.
+double support_contact_area(const core::Mesh& mesh, const core::PrintabilityReport& report) {
+  std::vector<char> touched(mesh.n_faces(), 0);
+  for (const auto f : report.overhang_faces) touched[static_cast<std::size_t>(f.idx())] = 1;
+  for (const auto v : report.unsupported_vertices) {
+    for (const auto f : mesh.vf_range(v)) touched[static_cast<std::size_t>(f.idx())] = 1;
+  }
+  for (const auto e : report.unsupported_edges) {
+    for (int side = 0; side < 2; ++side) {
+      const auto f = mesh.face_handle(mesh.halfedge_handle(e, side));
+      if (f.is_valid()) touched[static_cast<std::size_t>(f.idx())] = 1;
+    }
+  }
+  double area = 0.0;
+  for (const auto f : mesh.faces()) {
+    if (touched[static_cast<std::size_t>(f.idx())]) area += core::face_area(mesh, f);
+  }
+  return area;
+}
+
 SupportedBaseline slice_supported(const core::Mesh& mesh, const PrinterProfile& profile, const PrepareOptions& options,
                                   double theta_crit_deg, const fs::path& folder, const fs::path& scratch) {
   SupportedBaseline baseline;
   const core::OrientationResult best = core::find_build_direction(mesh, theta_crit_deg);
   baseline.build_direction = best.build_direction;
   baseline.printable_without_support = best.printable;
-  baseline.support_contact_area_mm2 = best.report.overhang_area;
+  baseline.support_contact_area_mm2 = support_contact_area(mesh, best.report);
   baseline.surface_area_mm2 = core::surface_area(mesh);
 
   core::Mesh posed = mesh;

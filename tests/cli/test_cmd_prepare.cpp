@@ -44,6 +44,9 @@ TEST(PrepareCommand, ExampleBecomesSupportFreeGcode) {
   EXPECT_EQ(json["input"], (repo / "examples" / "jack.obj").string());
   EXPECT_EQ(json["profile"], "Original Prusa i3 MK3S");
   EXPECT_TRUE(json["total"]["support_free"].get<bool>());
+  // Whole, the jack stands on a corner with every face within 135° but its arm ends hanging at
+  // local minima: support touches the faces around them.
+  EXPECT_GT(json["supported"]["support_contact_area_mm2"].get<double>(), 10.0);
 }
 
 TEST(PrepareCommand, MissingProfileIsNamed) {
