@@ -511,10 +511,14 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
       tried.push_back({seed, static_cast<int>(job.parts.size()), job.support_free, longest_run(job), ""});
       if (!best || job.support_free || longest_run(job) < longest_run(*best)) best = std::move(job);
     } catch (const JobFailed& failed) {
+      // A seed without a partition or a first layer is worth retrying; any other failure (the
+      // slicer, the disk) ends the retries, keeping an earlier job if there is one.
       const PrepareErrc code = static_cast<PrepareErrc>(failed.error.code.value());
-      if (code != PrepareErrc::no_partition && code != PrepareErrc::no_first_layer) throw;
+      const bool seed_failed = code == PrepareErrc::no_partition || code == PrepareErrc::no_first_layer;
+      if (!seed_failed && !best) throw;
       tried.push_back({seed, 0, false, 0.0, failed.error.message});
       last_failure = failed;
+      if (!seed_failed) break;
     }
   }
   if (!best) throw *last_failure;
