@@ -7,6 +7,7 @@
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/mesh_io.hpp>
 #include <splitprint/core/partition.hpp>
+#include <splitprint/core/staged_folder.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -17,7 +18,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <random>
 #include <sstream>
 
 namespace splitprint::cli {
@@ -79,43 +79,14 @@ nlohmann::json matrix_json(const Eigen::Matrix4d& m) {
   return rows;
 }
 
-// A fresh folder beside `target` that no one else uses.
-fs::path make_temporary_folder(const fs::path& target) {
-  std::random_device device;
-  std::uniform_int_distribution<unsigned> digits(0, 0xffffff);
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    char suffix[16];
-    std::snprintf(suffix, sizeof suffix, ".tmp-%06x", digits(device));
-    fs::path candidate = target;
-    candidate += suffix;
-    std::error_code ec;
-    if (fs::create_directory(candidate, ec)) return candidate;
-    if (ec) throw core::IoError("cannot create " + candidate.string() + ": " + ec.message());
-  }
-  throw core::IoError("cannot create a temporary folder beside " + target.string());
-}
-
-// Puts the finished folder in place of `target`: an absent or empty target, or an earlier partition
-// output (it holds partition.json); anything else is left alone.
-void move_into_place(const fs::path& staged, const fs::path& target) {
+// Only an absent or empty folder, or an earlier partition output (it holds partition.json), may be
+// replaced.
+void check_replaceable(const fs::path& target) {
   std::error_code ec;
-  if (fs::exists(target, ec)) {
-    if (!fs::is_directory(target) || (!fs::is_empty(target) && !fs::exists(target / "partition.json"))) {
-      throw core::IoError(target.string() + " exists and is not an empty folder or an earlier partition output; "
-                          "not replacing it");
-    }
-    fs::path old = target;
-    old += ".old";
-    fs::remove_all(old, ec);
-    fs::rename(target, old, ec);
-    if (ec) throw core::IoError("cannot move the old " + target.string() + " aside: " + ec.message());
-    fs::rename(staged, target, ec);
-    if (ec) throw core::IoError("cannot rename " + staged.string() + " to " + target.string() + ": " + ec.message());
-    fs::remove_all(old, ec);
-    return;
-  }
-  fs::rename(staged, target, ec);
-  if (ec) throw core::IoError("cannot rename " + staged.string() + " to " + target.string() + ": " + ec.message());
+  if (!fs::exists(target, ec)) return;
+  if (fs::is_directory(target, ec) && (fs::is_empty(target, ec) || fs::exists(target / "partition.json", ec))) return;
+  throw core::IoError(target.string() + " exists and is not an empty folder or an earlier partition output; "
+                      "not replacing it");
 }
 
 void write_text_file(const fs::path& path, const std::string& text) {
@@ -184,6 +155,7 @@ void run(const PartitionCommand& command) {
   if (target.has_parent_path() && !fs::is_directory(target.parent_path())) {
     throw core::IoError("cannot write " + target.string() + ": " + target.parent_path().string() + " is not a folder");
   }
+  check_replaceable(target);
 
   const LoadedModel loaded = command.model.load();
   auto last_report = std::chrono::steady_clock::now();
@@ -204,11 +176,11 @@ void run(const PartitionCommand& command) {
                         4);
   }
 
-  const fs::path staged = make_temporary_folder(target);
+  const fs::path staged = core::make_staging_folder(target);
   nlohmann::json summary;
   try {
     write_outputs(staged, loaded, command, result, summary);
-    move_into_place(staged, target);
+    core::move_into_place(staged, target);
   } catch (...) {
     std::error_code ec;
     fs::remove_all(staged, ec);

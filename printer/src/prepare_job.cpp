@@ -6,6 +6,7 @@
 #include <splitprint/core/orientation.hpp>
 #include <splitprint/core/partition.hpp>
 #include <splitprint/core/plane_cut.hpp>
+#include <splitprint/core/staged_folder.hpp>
 #include <splitprint/printer/slicer.hpp>
 
 #include <nlohmann/json.hpp>
@@ -15,7 +16,6 @@
 #include <cstdio>
 #include <fstream>
 #include <numbers>
-#include <random>
 
 namespace splitprint::printer {
 namespace {
@@ -77,20 +77,6 @@ std::string numbered(const char* pattern, std::size_t n) {
   return name;
 }
 
-// A fresh folder beside `target` that no one else uses.
-fs::path make_staging_folder(const fs::path& target) {
-  std::random_device device;
-  std::uniform_int_distribution<unsigned> digits(0, 0xffffff);
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    fs::path candidate = target;
-    candidate += numbered(".tmp-%06zx", digits(device));
-    std::error_code ec;
-    if (fs::create_directory(candidate, ec)) return candidate;
-    if (ec) throw JobFailed{prepare_error(PrepareErrc::unwritable, "cannot create " + candidate.string() + ": " + ec.message())};
-  }
-  throw JobFailed{prepare_error(PrepareErrc::unwritable, "cannot create a temporary folder beside " + target.string())};
-}
-
 // Only an absent or empty folder, or an earlier job (it holds job.json), may be replaced.
 std::optional<Error> check_replaceable(const fs::path& target) {
   std::error_code ec;
@@ -98,26 +84,6 @@ std::optional<Error> check_replaceable(const fs::path& target) {
   if (fs::is_directory(target, ec) && (fs::is_empty(target, ec) || fs::exists(target / "job.json", ec))) return std::nullopt;
   return prepare_error(PrepareErrc::unwritable,
                        target.string() + " exists and is not an empty folder or an earlier prepare output; not replacing it");
-}
-
-void move_into_place(const fs::path& staged, const fs::path& target) {
-  std::error_code ec;
-  fs::path old = target;
-  old += ".old";
-  const bool replacing = fs::exists(target, ec);
-  if (replacing) {
-    fs::remove_all(old, ec);
-    fs::rename(target, old, ec);
-    if (ec) throw JobFailed{prepare_error(PrepareErrc::unwritable, "cannot move the old " + target.string() + " aside: " + ec.message())};
-  }
-  fs::rename(staged, target, ec);
-  if (ec) {
-    std::error_code restore;
-    if (replacing) fs::rename(old, target, restore);
-    throw JobFailed{prepare_error(PrepareErrc::unwritable,
-                                  "cannot rename " + staged.string() + " to " + target.string() + ": " + ec.message())};
-  }
-  if (replacing) fs::remove_all(old, ec);
 }
 
 Footprint footprint_of(const core::Mesh& mesh, std::string name) {
@@ -566,9 +532,9 @@ Result<PreparedJob> prepare_job(const core::Mesh& mesh, const PrinterProfile& pr
   const JobProgress progress(options.progress);
   fs::path staged;
   try {
-    staged = make_staging_folder(target);
+    staged = core::make_staging_folder(target);
     PreparedJob job = build_job(mesh, profile, options, theta_crit_deg, staged, progress);
-    move_into_place(staged, target);
+    core::move_into_place(staged, target);
     job.folder = target;
     return job;
   } catch (const JobFailed& failed) {
