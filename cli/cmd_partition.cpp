@@ -79,16 +79,6 @@ nlohmann::json matrix_json(const Eigen::Matrix4d& m) {
   return rows;
 }
 
-// Only an absent or empty folder, or an earlier partition output (it holds partition.json), may be
-// replaced.
-void check_replaceable(const fs::path& target) {
-  std::error_code ec;
-  if (!fs::exists(target, ec)) return;
-  if (fs::is_directory(target, ec) && (fs::is_empty(target, ec) || fs::exists(target / "partition.json", ec))) return;
-  throw core::IoError(target.string() + " exists and is not an empty folder or an earlier partition output; "
-                      "not replacing it");
-}
-
 void write_text_file(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
@@ -155,7 +145,10 @@ void run(const PartitionCommand& command) {
   if (target.has_parent_path() && !fs::is_directory(target.parent_path())) {
     throw core::IoError("cannot write " + target.string() + ": " + target.parent_path().string() + " is not a folder");
   }
-  check_replaceable(target);
+  if (!core::replaceable_output(target, "partition.json")) {
+    throw core::IoError(target.string() + " exists and is not an empty folder or an earlier partition output; "
+                        "not replacing it");
+  }
 
   const LoadedModel loaded = command.model.load();
   auto last_report = std::chrono::steady_clock::now();

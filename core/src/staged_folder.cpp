@@ -25,6 +25,12 @@ fs::path make_staging_folder(const fs::path& target) {
   throw IoError("cannot create a temporary folder beside " + target.string());
 }
 
+bool replaceable_output(const fs::path& target, const fs::path& marker) {
+  std::error_code ec;
+  if (!fs::exists(target, ec)) return true;
+  return fs::is_directory(target, ec) && (fs::is_empty(target, ec) || fs::exists(target / marker, ec));
+}
+
 void move_into_place(const fs::path& staged, const fs::path& target) {
   std::error_code ec;
   fs::path old = target;

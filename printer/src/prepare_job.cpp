@@ -77,15 +77,6 @@ std::string numbered(const char* pattern, std::size_t n) {
   return name;
 }
 
-// Only an absent or empty folder, or an earlier job (it holds job.json), may be replaced.
-std::optional<Error> check_replaceable(const fs::path& target) {
-  std::error_code ec;
-  if (!fs::exists(target, ec)) return std::nullopt;
-  if (fs::is_directory(target, ec) && (fs::is_empty(target, ec) || fs::exists(target / "job.json", ec))) return std::nullopt;
-  return prepare_error(PrepareErrc::unwritable,
-                       target.string() + " exists and is not an empty folder or an earlier prepare output; not replacing it");
-}
-
 Footprint footprint_of(const core::Mesh& mesh, std::string name) {
   Footprint footprint{std::move(name), {}};
   footprint.outline.reserve(mesh.n_vertices());
@@ -388,13 +379,14 @@ PreparedJob build_attempt(const core::Mesh& mesh, const PrinterProfile& profile,
   job.cuts = partitioned.cuts;
   job.partition_seconds = partitioned.seconds;
 
+  const core::FirstLayerRule first_layer = first_layer_rule(profile);
   std::vector<Footprint> footprints;
   std::vector<int> printed;  // part index of each footprint
   for (std::size_t i = 0; i < partitioned.parts.size(); ++i) {
     const core::PartitionPart& part = partitioned.parts[i];
     const std::string file = numbered("part-%03zu.stl", i);
     core::write_stl_binary(folder / file, part.mesh);
-    const std::optional<double> trim = core::first_layer_trim(part.mesh, first_layer_rule(profile));
+    const std::optional<double> trim = core::first_layer_trim(part.mesh, first_layer);
     job.parts.push_back({file, part.volume, part.overhang_area, trim.value_or(0.0), !trim, part.to_print,
                          part.build_direction, {}, ridge_count(part.mesh, theta_crit_deg)});
     if (!trim && part.volume >= max_skipped_volume_mm3) {
@@ -474,8 +466,9 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
     const JobProgress attempt_progress(attempt_callback);
     try {
       PreparedJob job = build_attempt(mesh, profile, options, seed, theta_crit_deg, attempt_folder, attempt_progress);
-      tried.push_back({seed, static_cast<int>(job.parts.size()), job.support_free, longest_run(job), ""});
-      if (!best || job.support_free || longest_run(job) < longest_run(*best)) best = std::move(job);
+      const double longest = longest_run(job);
+      tried.push_back({seed, static_cast<int>(job.parts.size()), job.support_free, longest, ""});
+      if (!best || job.support_free || longest < longest_run(*best)) best = std::move(job);
     } catch (const JobFailed& failed) {
       // A seed without a partition or a first layer is worth retrying; any other failure (the
       // slicer, the disk) ends the retries, keeping an earlier job if there is one.
@@ -492,8 +485,7 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
   job.attempts = std::move(tried);
   const fs::path chosen = folder / numbered(".attempt-%zu", static_cast<std::size_t>(job.seed - options.seed));
   for (const auto& entry : fs::directory_iterator(chosen)) fs::rename(entry.path(), folder / entry.path().filename());
-  for (int k = 0; k < std::max(1, options.attempts); ++k)
-    fs::remove_all(folder / numbered(".attempt-%zu", static_cast<std::size_t>(k)));
+  for (std::size_t k = 0; k < tried.size(); ++k) fs::remove_all(folder / numbered(".attempt-%zu", k));
 
   if (options.compare_supported) {
     progress.at(1.0 - supported_share, "slicing the whole model with support");
@@ -527,7 +519,10 @@ Result<PreparedJob> prepare_job(const core::Mesh& mesh, const PrinterProfile& pr
   if (target.has_parent_path() && !fs::is_directory(target.parent_path(), ec))
     return prepare_error(PrepareErrc::bad_request,
                          "cannot write " + target.string() + ": " + target.parent_path().string() + " is not a folder");
-  if (auto refused = check_replaceable(target)) return *refused;
+  // Only an absent or empty folder, or an earlier job (it holds job.json), may be replaced.
+  if (!core::replaceable_output(target, "job.json"))
+    return prepare_error(PrepareErrc::unwritable,
+                         target.string() + " exists and is not an empty folder or an earlier prepare output; not replacing it");
 
   const JobProgress progress(options.progress);
   fs::path staged;

@@ -56,5 +56,18 @@ TEST(StagedFolder, AFailedRenameKeepsTheOldOutput) {
   EXPECT_EQ(read(target / "old.txt"), "old");
 }
 
+TEST(StagedFolder, OnlyAbsentEmptyOrEarlierOutputsAreReplaceable) {
+  test::TempDir dir;
+  EXPECT_TRUE(replaceable_output(dir.path() / "absent", "job.json"));
+  fs::create_directory(dir.path() / "empty");
+  EXPECT_TRUE(replaceable_output(dir.path() / "empty", "job.json"));
+  fs::create_directory(dir.path() / "earlier");
+  std::ofstream(dir.path() / "earlier" / "job.json") << "{}";
+  EXPECT_TRUE(replaceable_output(dir.path() / "earlier", "job.json"));
+  EXPECT_FALSE(replaceable_output(dir.path() / "earlier", "partition.json"));
+  std::ofstream(dir.path() / "a-file") << "mine";
+  EXPECT_FALSE(replaceable_output(dir.path() / "a-file", "job.json"));
+}
+
 }  // namespace
 }  // namespace splitprint::core

@@ -54,6 +54,11 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
 constexpr double kNeedleArea2 = 1e-10;
 constexpr double kNearPlane = 1e-5;
 
+// The length the needle test is relative to: the whole model's, as verify-partition judges parts.
+double needle_length_scale(const SearchSettings& settings) {
+  return settings.ctx.tolerance.length_scale > 0.0 ? settings.ctx.tolerance.length_scale : settings.ctx.model_size;
+}
+
 bool has_needle_at(const CutResult& result, const Plane& plane, double length_scale) {
   const double needle = kNeedleArea2 * length_scale * length_scale;
   const double near = kNearPlane * length_scale;
@@ -86,8 +91,7 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
   } catch (const InvalidMesh&) {
     return {};  // a degenerate section; the search simply tries something else
   }
-  const double length_scale =
-      settings.ctx.tolerance.length_scale > 0.0 ? settings.ctx.tolerance.length_scale : settings.ctx.model_size;
+  const double length_scale = needle_length_scale(settings);
   if (has_needle_at(result, proposal.plane, length_scale)) return {};
   std::vector<Mesh>& extracted_side = proposal.extracted_side > 0 ? result.above : result.below;
   std::vector<Mesh>& other_side = proposal.extracted_side > 0 ? result.below : result.above;
@@ -444,8 +448,7 @@ std::vector<NodePtr> cut_for_first_layer(const NodePtr& leaf, const SearchSettin
   double lowest = std::numeric_limits<double>::infinity();
   for (auto v : leaf->mesh.vertices()) lowest = std::min(lowest, d.dot(leaf->mesh.point(v)));
   const double step = std::max(rule.step, height / kFirstLayerHeightSteps);
-  const double length_scale =
-      settings.ctx.tolerance.length_scale > 0.0 ? settings.ctx.tolerance.length_scale : settings.ctx.model_size;
+  const double length_scale = needle_length_scale(settings);
   int tried = 0;
   for (double z = rule.probe_height + rule.max_trim; z < 0.5 * height && tried < kFirstLayerCutsTried; z += step) {
     if (!thick_section(posed, z, rule.min_thickness)) continue;

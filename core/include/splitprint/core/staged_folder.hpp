@@ -10,6 +10,10 @@ namespace splitprint::core {
 // IoError.
 std::filesystem::path make_staging_folder(const std::filesystem::path& target);
 
+// Whether `target` may be replaced by a new output: it is absent, an empty folder, or a folder
+// holding `marker` (the file an earlier output of the same kind writes, e.g. "job.json").
+bool replaceable_output(const std::filesystem::path& target, const std::filesystem::path& marker);
+
 // Puts `staged` in place of `target`, which the caller has judged replaceable (absent, empty, or an
 // earlier output of its own). An existing target is moved aside first and put back if the rename
 // fails. Throws IoError.
