@@ -485,7 +485,7 @@ PreparedJob build_job(const core::Mesh& mesh, const PrinterProfile& profile, con
   job.attempts = std::move(tried);
   const fs::path chosen = folder / numbered(".attempt-%zu", static_cast<std::size_t>(job.seed - options.seed));
   for (const auto& entry : fs::directory_iterator(chosen)) fs::rename(entry.path(), folder / entry.path().filename());
-  for (std::size_t k = 0; k < tried.size(); ++k) fs::remove_all(folder / numbered(".attempt-%zu", k));
+  for (std::size_t k = 0; k < job.attempts.size(); ++k) fs::remove_all(folder / numbered(".attempt-%zu", k));
 
   if (options.compare_supported) {
     progress.at(1.0 - supported_share, "slicing the whole model with support");
