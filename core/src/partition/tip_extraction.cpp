@@ -31,11 +31,12 @@ double radians(double deg) { return deg * std::numbers::pi / 180.0; }
 double degrees(double rad) { return rad * 180.0 / std::numbers::pi; }
 
 // Σ of the 27 samples {c + step·(a,b,c) : a,b,c ∈ {-1,0,1}}, samples beyond the grid reading -1;
-// computed separably, one axis at a time.
-std::vector<int> dilated_box_sum(const VoxelGrid& grid, int step) {
+// computed separably, one axis at a time. The sums lie in [-27, 27], so bytes hold them: the passes
+// run over a quarter of the memory ints would take.
+std::vector<std::int8_t> dilated_box_sum(const VoxelGrid& grid, int step) {
   const VoxelCoord& n = grid.dims();
-  std::vector<int> current(grid.values().begin(), grid.values().end());
-  std::vector<int> next(current.size());
+  std::vector<std::int8_t> current(grid.values().begin(), grid.values().end());
+  std::vector<std::int8_t> next(current.size());
   int outside = -1;  // the value of one out-of-grid sample after the axes summed so far
   std::size_t stride = 1;
   for (int axis = 0; axis < 3; ++axis) {
@@ -50,7 +51,8 @@ std::vector<int> dilated_box_sum(const VoxelGrid& grid, int step) {
         const bool has_front = t + step < len;
         for (std::size_t low = 0; low < stride; ++low) {
           const std::size_t i = line + low;
-          next[i] = current[i] + (has_back ? current[i - back] : outside) + (has_front ? current[i + back] : outside);
+          next[i] = static_cast<std::int8_t>(current[i] + (has_back ? current[i - back] : outside) +
+                                             (has_front ? current[i + back] : outside));
         }
       }
     }
@@ -93,18 +95,24 @@ struct Detection {
 
 std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
   const std::size_t size = grid.size();
-  std::vector<double> response(size, -std::numeric_limits<double>::infinity());
+  // The response falls as the box sum grows, so each voxel keeps its smallest sum (the first level
+  // reaching it) and the response is computed from that where it is needed.
+  constexpr std::int8_t kNoResponse = std::numeric_limits<std::int8_t>::max();
+  std::vector<std::int8_t> best_sum(size, kNoResponse);
   std::vector<std::int8_t> best_level(size, 0);
   for (int l = 0; l < kLevels; ++l) {
-    const std::vector<int> sums = dilated_box_sum(grid, 1 << l);
+    const std::vector<std::int8_t> sums = dilated_box_sum(grid, 1 << l);
     for (std::size_t i = 0; i < size; ++i) {
-      if (!grid.inside(i)) continue;
-      const double r = best_template_response(sums[i]);
-      if (r > response[i]) {
-        response[i] = r;
+      if (grid.inside(i) && sums[i] > -25 && sums[i] < best_sum[i]) {
+        best_sum[i] = sums[i];
         best_level[i] = static_cast<std::int8_t>(l);
       }
     }
+  }
+  std::vector<double> response(size);
+  for (std::size_t i = 0; i < size; ++i) {
+    response[i] = best_sum[i] == kNoResponse ? -std::numeric_limits<double>::infinity()
+                                             : best_template_response(best_sum[i]);
   }
 
   // 3×3×3 non-maximum suppression over the thresholded responses. Of equal neighbours the one that
@@ -217,11 +225,19 @@ struct TipCandidate {
 // reached across the plane in other components.
 class SideVolume {
  public:
-  explicit SideVolume(const Mesh& part) : grid_(voxelise(part, kVolumeResolution)), stamp_(grid_.size(), 0) {}
+  explicit SideVolume(const Mesh& part)
+      : grid_(voxelise(part, kVolumeResolution)), stamp_(grid_.size(), 0), judged_(grid_.size(), 0) {}
 
   double operator()(const Vec3& point, const Vec3& n, double offset) {
     ++pass_;
-    auto keep = [&](const VoxelCoord& c) { return grid_.inside(c) && n.dot(grid_.centre(c)) > offset; };
+    // Each voxel is asked about by all its neighbours; its side of the plane is computed once.
+    const std::uint32_t kept = 2 * pass_, dropped = 2 * pass_ + 1;
+    auto keep = [&](const VoxelCoord& c) {
+      if (!grid_.inside(c)) return false;
+      std::uint32_t& judged = judged_[grid_.index(c)];
+      if (judged != kept && judged != dropped) judged = n.dot(grid_.centre(c)) > offset ? kept : dropped;
+      return judged == kept;
+    };
     // The point lies just inside the surface: start from the nearest kept voxel around it.
     const VoxelCoord p = grid_.voxel_of(point);
     std::optional<VoxelCoord> start;
@@ -251,7 +267,8 @@ class SideVolume {
  private:
   static constexpr int kVolumeResolution = 64;
   VoxelGrid grid_;
-  std::vector<std::uint32_t> stamp_;
+  std::vector<std::uint32_t> stamp_;   // == pass_: reached by this pass's flood fill
+  std::vector<std::uint32_t> judged_;  // 2·pass_ (+1): kept (dropped) by this pass's plane
   std::uint32_t pass_ = 0;
   std::vector<VoxelCoord> queue_;
 };
