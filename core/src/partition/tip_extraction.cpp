@@ -40,25 +40,26 @@ std::vector<std::int8_t> dilated_box_sum(const VoxelGrid& grid, int step) {
   int outside = -1;  // the value of one out-of-grid sample after the axes summed so far
   std::size_t stride = 1;
   for (int axis = 0; axis < 3; ++axis) {
-    const int len = n[axis];
-    // Index = low + stride·(t + len·high); the innermost loop runs over contiguous `low`.
-    const std::size_t highs = current.size() / (stride * static_cast<std::size_t>(len));
-    for (std::size_t high = 0; high < highs; ++high) {
-      for (int t = 0; t < len; ++t) {
-        const std::size_t line = stride * (static_cast<std::size_t>(t) + static_cast<std::size_t>(len) * high);
-        const std::size_t back = stride * static_cast<std::size_t>(step);
-        const bool has_back = t - step >= 0;
-        const bool has_front = t + step < len;
-        for (std::size_t low = 0; low < stride; ++low) {
-          const std::size_t i = line + low;
-          next[i] = static_cast<std::int8_t>(current[i] + (has_back ? current[i - back] : outside) +
-                                             (has_front ? current[i + back] : outside));
-        }
+    // Along this axis the grid is a run of contiguous blocks of len·stride bytes; within a block the
+    // samples `back` apart are the neighbours at ±step, and only the block's ends lack one of them.
+    const std::size_t block = stride * static_cast<std::size_t>(n[axis]);
+    const std::size_t back = stride * static_cast<std::size_t>(step);
+    const std::size_t head = std::min(back, block);
+    const std::size_t tail = std::max(head, block - std::min(back, block));
+    for (std::size_t start = 0; start < current.size(); start += block) {
+      const std::int8_t* in = current.data() + start;
+      std::int8_t* out = next.data() + start;
+      for (std::size_t p = 0; p < head; ++p) {
+        out[p] = static_cast<std::int8_t>(in[p] + outside + (p + back < block ? in[p + back] : outside));
+      }
+      for (std::size_t p = head; p < tail; ++p) out[p] = static_cast<std::int8_t>(in[p] + in[p - back] + in[p + back]);
+      for (std::size_t p = tail; p < block; ++p) {
+        out[p] = static_cast<std::int8_t>(in[p] + (p >= back ? in[p - back] : outside) + outside);
       }
     }
     current.swap(next);
     outside *= 3;
-    stride *= static_cast<std::size_t>(len);
+    stride = block;
   }
   return current;
 }
