@@ -5,6 +5,8 @@ Table 2. The table is rewritten after every run, so an interrupted sweep still r
 
 usage: bench/partition_results.py [--cli PATH] [--models homer,knot,...] [--thetas 135,150,160]
                                   [--seeds 1,2,3] [--modes strict,paper] [--cad] [--timeout S]
+                                  [--out docs/RESULTS.md] [--resume [--rerun]]
+Hand-written notes under a "## Notes" heading at the end of OUT are kept when the table is rewritten.
 """
 import argparse
 import json
@@ -19,6 +21,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared")
 BUDGET = {135: 3000, 150: 1000, 160: 1000}
+NOTES_HEADING = "## Notes"
 
 
 def paper_table():
@@ -80,7 +83,13 @@ def write_results(path, rows, paper, commands):
         lines.append(f"| {name} | {faces} | {theta} | {mode} | {len(runs)} | {parts} | {secs:.1f} | "
                      f"{', '.join(verdicts)} | {pparts if pparts else 'none' if paper.get(name) else '-'} | "
                      f"{psec if psec is not None else '-'} |")
-    open(path, "w").write("\n".join(lines) + "\n")
+    # Notes written by hand below the table survive the rewrite.
+    notes = ""
+    if os.path.exists(path):
+        old = open(path).read()
+        at = old.find("\n" + NOTES_HEADING)
+        notes = old[at:] if at >= 0 else ""
+    open(path, "w").write("\n".join(lines) + "\n" + notes)
 
 
 def main():
@@ -96,7 +105,12 @@ def main():
     ap.add_argument("--resume", action="store_true",
                     help="keep the runs recorded in OUT's .json (skip them, merge the tables); "
                          "lets a sweep be resumed or split into several commands")
+    ap.add_argument("--rerun", action="store_true",
+                    help="with --resume: run the selected jobs again, replacing their recorded runs "
+                         "(after a change that moves their times or parts)")
     a = ap.parse_args()
+    if a.rerun and not a.resume:
+        ap.error("--rerun needs --resume")
     paper = paper_table()
     names = a.models.split(",") if a.models else sorted(paper)
     jobs = [(os.path.join(SHARED, "models", "paper", n + ".obj"), n, int(t)) for t in a.thetas.split(",") for n in names]
@@ -109,6 +123,10 @@ def main():
         saved = json.load(open(record))
         runs, commands = saved["runs"], saved["commands"]
     commands.append("bench/partition_results.py " + " ".join(sys.argv[1:]))
+    selected = {(name, theta, mode, int(seed)) for _, name, theta in jobs
+                for mode in a.modes.split(",") for seed in a.seeds.split(",")}
+    if a.rerun:
+        runs = [r for r in runs if (r["model"], r["theta"], r["mode"], r["seed"]) not in selected]
     done = {(r["model"], r["theta"], r["mode"], r["seed"]) for r in runs}
     for path, name, theta in jobs:
         for mode in a.modes.split(","):
