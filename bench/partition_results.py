@@ -123,9 +123,9 @@ def main():
         saved = json.load(open(record))
         runs, commands = saved["runs"], saved["commands"]
     commands.append("bench/partition_results.py " + " ".join(sys.argv[1:]))
-    selected = {(name, theta, mode, int(seed)) for _, name, theta in jobs
-                for mode in a.modes.split(",") for seed in a.seeds.split(",")}
     if a.rerun:
+        selected = {(name, theta, mode, int(seed)) for _, name, theta in jobs
+                    for mode in a.modes.split(",") for seed in a.seeds.split(",")}
         runs = [r for r in runs if (r["model"], r["theta"], r["mode"], r["seed"]) not in selected]
     done = {(r["model"], r["theta"], r["mode"], r["seed"]) for r in runs}
     for path, name, theta in jobs:

@@ -16,7 +16,8 @@ target_compile_definitions(splitprint_core PUBLIC EIGEN_INITIALIZE_MATRICES_BY_Z
 target_link_libraries(splitprint_core
   PUBLIC Eigen3::Eigen OpenMeshCore
   PRIVATE splitprint_warnings CGAL::CGAL nlohmann_json::nlohmann_json Threads::Threads)
-# The partition search spends its time in loops over voxels and faces that g++ 12 vectorises only
-# at -O3 (its -O2 keeps to the cheapest cases): -O3 makes the same partitions about 1.1-2x sooner
-# (docs/BENCHMARKS.md). Optimised builds only; the sanitizer build keeps its own flags.
+# The partition search spends much of its time in voxel loops that g++ 12 vectorises only at -O3
+# (its -O2 keeps to the cheapest cases). Measured on the same partitions, -O3 took helix's 300 cuts
+# from 4.3 s to 2.9 s user; fertility's, bound by region growth, gained ~3 % (docs/BENCHMARKS.md).
+# Optimised builds only; the sanitizer build keeps its own flags.
 target_compile_options(splitprint_core PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O3>)

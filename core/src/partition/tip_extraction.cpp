@@ -45,7 +45,7 @@ std::vector<std::int8_t> dilated_box_sum(const VoxelGrid& grid, int step) {
     const std::size_t block = stride * static_cast<std::size_t>(n[axis]);
     const std::size_t back = stride * static_cast<std::size_t>(step);
     const std::size_t head = std::min(back, block);
-    const std::size_t tail = std::max(head, block - std::min(back, block));
+    const std::size_t tail = std::max(head, block - head);
     for (std::size_t start = 0; start < current.size(); start += block) {
       const std::int8_t* in = current.data() + start;
       std::int8_t* out = next.data() + start;
@@ -97,7 +97,7 @@ struct Detection {
 std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
   const std::size_t size = grid.size();
   // The response falls as the box sum grows, so each voxel keeps its smallest sum (the first level
-  // reaching it) and the response is computed from that where it is needed.
+  // reaching it); the response is computed from that for the voxels that may be tips.
   constexpr std::int8_t kNoResponse = std::numeric_limits<std::int8_t>::max();
   std::vector<std::int8_t> best_sum(size, kNoResponse);
   std::vector<std::int8_t> best_level(size, 0);
@@ -110,23 +110,21 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
       }
     }
   }
-  std::vector<double> response(size);
-  for (std::size_t i = 0; i < size; ++i) {
-    response[i] = best_sum[i] == kNoResponse ? -std::numeric_limits<double>::infinity()
-                                             : best_template_response(best_sum[i]);
-  }
 
   // 3×3×3 non-maximum suppression over the thresholded responses. Of equal neighbours the one that
   // responds at the finer scale wins (it is closer to the tip: coarse templates answer on a plateau
-  // up to a step away), then the lower index, so a plateau yields one detection.
+  // up to a step away), then the lower index, so a plateau yields one detection. A smaller sum is a
+  // stronger response (kNoResponse, the largest, the weakest).
   auto beats = [&](std::size_t j, std::size_t i) {
-    if (response[j] != response[i]) return response[j] > response[i];
+    if (best_sum[j] != best_sum[i]) return best_sum[j] < best_sum[i];
     if (best_level[j] != best_level[i]) return best_level[j] < best_level[i];
     return j < i;
   };
   std::vector<Detection> detections;
   for (std::size_t i = 0; i < size; ++i) {
-    if (!(response[i] >= kThreshold)) continue;
+    if (best_sum[i] == kNoResponse) continue;
+    const double response = best_template_response(best_sum[i]);
+    if (!(response >= kThreshold)) continue;
     const VoxelCoord c = grid.coord(i);
     bool maximum = true;
     for (const VoxelCoord& d : neighbour_offsets26()) {
@@ -136,7 +134,7 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
         break;
       }
     }
-    if (maximum) detections.push_back({i, response[i], best_level[i]});
+    if (maximum) detections.push_back({i, response, best_level[i]});
   }
 
   // The same tip answers at several scales a few voxels apart: keep the strongest of those within
