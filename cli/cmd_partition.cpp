@@ -34,6 +34,7 @@ struct PartitionCommand {
   std::string bed = "250,210,210";
   int threads = 0;
   std::string tolerance = "strict";
+  std::string ridges = "prefer";
   double first_layer = 0.0;
   bool json = false;
 };
@@ -102,6 +103,7 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
                      {"first_layer", part.first_layer},
                      {"overhang_area_mm2", part.overhang_area},
                      {"weighted_violation_area_mm2", part.weighted_violation_area},
+                     {"unsupported_ridges", part.unsupported_ridges},
                      {"build_direction", {part.build_direction.x(), part.build_direction.y(), part.build_direction.z()}}});
   }
   summary = {{"input", loaded.path.string()},
@@ -109,6 +111,7 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
              {"units", "mm"},
              {"scale", loaded.scale},
              {"tolerance", command.tolerance},
+             {"ridges_judged", result.ridges_judged},
              {"first_layer_mm", command.first_layer},
              {"parts", parts},
              {"stats",
@@ -134,6 +137,18 @@ void run(const PartitionCommand& command) {
     throw CommandFailed("--tolerance must be strict or paper, not \"" + command.tolerance + "\"");
   }
   core::PartitionOptions options;
+  if (command.ridges == "prefer") {
+    options.ridges = core::RidgeRule::prefer;
+  } else if (command.ridges == "require") {
+    options.ridges = core::RidgeRule::require;
+  } else if (command.ridges == "ignore") {
+    options.ridges = core::RidgeRule::ignore;
+  } else {
+    throw CommandFailed("--ridges must be prefer, require or ignore, not \"" + command.ridges + "\"");
+  }
+  if (command.tolerance == "paper" && command.ridges != "prefer") {
+    throw CommandFailed("--ridges applies to --tolerance strict only (the paper's rule never judges ridges)");
+  }
   options.theta_crit_deg = command.theta_crit_deg;
   options.cut_budget = command.cuts;
   options.seed = command.seed;
@@ -179,6 +194,11 @@ void run(const PartitionCommand& command) {
     fs::remove_all(staged, ec);
     throw;
   }
+  if (!result.ridges_judged && command.tolerance == "strict" && command.ridges == "prefer") {
+    std::cerr << "splitprint: partition: note: no partition free of ridges (sharp keels lying nearly flat) was "
+                 "found, so the parts were judged by faces and vertices only; partition.json counts each part's "
+                 "ridges, which a slicer may print as strands in the air\n";
+  }
   for (std::size_t i = 0; i < result.parts.size(); ++i) {
     if (!result.parts[i].first_layer) {
       std::cerr << "splitprint: partition: note: part " << i << " (" << result.parts[i].volume
@@ -217,6 +237,10 @@ void add_partition_command(CLI::App& app) {
   sub->add_option("--tolerance", command->tolerance,
                   "strict (default: no face beyond θcrit) or paper (the authors' implementation's rule)")
       ->type_name("strict|paper");
+  sub->add_option("--ridges", command->ridges,
+                  "Strict only: prefer (default: parts free of sharp keels lying nearly flat, else faces and "
+                  "vertices only), require (no partition without that) or ignore (faces and vertices only)")
+      ->type_name("prefer|require|ignore");
   sub->add_option("--first-layer", command->first_layer,
                   "Give every part a first layer: islands at least MM thick (2 area / perimeter) 0.1 mm up "
                   "after trimming at most 2 mm of its base; parts on thinner tips are cut (default 0: off; "

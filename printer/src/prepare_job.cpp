@@ -117,8 +117,9 @@ core::FirstLayerRule first_layer_rule(const PrinterProfile& profile) {
 
 namespace {
 
-// prepare partitions strictly, and the search judges pieces at θcrit − 0.01°, so this is 0: a check
-// of each posed part at θcrit itself, not a second opinion.
+// prepare partitions strictly, and the search judges pieces at θcrit − 0.01°, so this is 0 (a check
+// of each posed part at θcrit itself) unless no partition free of ridges was found and the search
+// fell back to faces and vertices (core::RidgeRule::prefer); the toolpath check then judges them.
 int ridge_count(const core::Mesh& posed, double theta_crit_deg) {
   const core::Plane bed{core::Vec3::UnitZ(), 0.0};
   return static_cast<int>(core::check_printable(posed, bed, theta_crit_deg).unsupported_ridges.size());

@@ -22,6 +22,8 @@ struct ModelCase {
   double theta;
   int cuts;
   double first_layer = 0.0;  // --first-layer MM
+  const char* ridges = "prefer";  // --ridges
+  bool expect_ridges = false;     // no ridge-free partition within the budget: prefer falls back
 };
 
 class PartitionModels : public ::testing::TestWithParam<ModelCase> {};
@@ -34,7 +36,8 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
   std::string output;
   const std::string command = test::cli_path().string() + " partition " + path.string() + " --theta " +
                               std::to_string(c.theta) + " --size 150 --cuts " + std::to_string(c.cuts) +
-                              " --seed 1 --first-layer " + std::to_string(c.first_layer) + " --out " + out.string();
+                              " --seed 1 --first-layer " + std::to_string(c.first_layer) + " --ridges " + c.ridges +
+                              " --out " + out.string();
   ASSERT_EQ(test::run_command(command, &output), 0) << output;
 
   // Our own properties, on the parts as written, judged with the whole model's numerical
@@ -46,6 +49,9 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
   first_layer.min_thickness = c.first_layer;
   std::ifstream summary_file(out / "partition.json");
   const nlohmann::json summary = nlohmann::json::parse(summary_file);
+  // Ridges were judged unless no partition free of them was found (then the parts' are counted).
+  const bool ridges_judged = summary["ridges_judged"].get<bool>();
+  EXPECT_EQ(ridges_judged, std::string(c.ridges) != "ignore" && !c.expect_ridges);
   double total = 0.0;
   double without_first_layer = 0.0;
   for (int i = 0;; ++i) {
@@ -55,7 +61,15 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
     const LoadedMesh part = load_mesh(out / name);
     EXPECT_TRUE(part.report.ok()) << name;
     EXPECT_NEAR(bounding_box(part.mesh).min.z(), 0.0, 1e-4) << name;
-    EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta, tolerance).printable) << name;
+    const PrintabilityReport report = check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta, tolerance);
+    EXPECT_EQ(summary["parts"][i]["unsupported_ridges"].get<std::size_t>(), report.unsupported_ridges.size()) << name;
+    if (ridges_judged) {
+      EXPECT_TRUE(report.printable) << name;
+    } else {
+      PrintabilityTolerance faces_and_vertices = tolerance;
+      faces_and_vertices.check_ridges = false;
+      EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta, faces_and_vertices).printable) << name;
+    }
     EXPECT_TRUE(fits_build_volume(part.mesh, BuildVolume{})) << name;
     // partition.json says which parts have no first layer: slivers thin all over, which stay rare.
     const bool has_first_layer = !first_layer.active() || first_layer_trim(part.mesh, first_layer).has_value();
@@ -79,7 +93,37 @@ INSTANTIATE_TEST_SUITE_P(Shared, PartitionModels,
                                            ModelCase{"paper/octopus.obj", 150, 300, 0.675},
                                            // a cut just outside the snapping distance of a vertex
                                            // used to leave needle triangles here
-                                           ModelCase{"cad/iron1.obj", 150, 200}));
+                                           ModelCase{"cad/iron1.obj", 150, 200},
+                                           // ridges in every partition within the budget: prefer falls back
+                                           ModelCase{"cad/casting.obj", 150, 200, 0.0, "prefer", true},
+                                           ModelCase{"cad/bracket.stl", 150, 200, 0.0, "ignore"}));
+
+// Without the fallback, a model whose every partition has ridges gets none: a clear error, exit 4,
+// and nothing written.
+TEST(PartitionModelsRidges, RequireFindsNothingForCastingAndWritesNothing) {
+  test::TempDir dir;
+  const auto out = dir.path() / "parts";
+  std::string output;
+  const std::string command = test::cli_path().string() + " partition " +
+                              test::shared_path("models/cad/casting.obj").string() +
+                              " --theta 150 --size 150 --cuts 200 --seed 1 --ridges require --out " + out.string();
+  EXPECT_EQ(test::run_command(command, &output), 4) << output;
+  EXPECT_NE(output.find("no support-free partition"), std::string::npos) << output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(PartitionModelsRidges, BadRidgeOptionsAreRefusedByName) {
+  test::TempDir dir;
+  const auto out = dir.path() / "parts";
+  const std::string base = test::cli_path().string() + " partition " +
+                           test::shared_path("models/paper/homer.obj").string() + " --theta 150 --out " + out.string();
+  std::string output;
+  EXPECT_NE(test::run_command(base + " --ridges sometimes", &output), 0);
+  EXPECT_NE(output.find("--ridges must be prefer, require or ignore"), std::string::npos) << output;
+  EXPECT_NE(test::run_command(base + " --tolerance paper --ridges ignore", &output), 0);
+  EXPECT_NE(output.find("--ridges applies to --tolerance strict only"), std::string::npos) << output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
 
 }  // namespace
 }  // namespace splitprint::core

@@ -167,23 +167,14 @@ bool fits_build_volume(const Mesh& posed, const BuildVolume& bed) {
   return e.x() <= bed.x + slack && e.y() <= bed.y + slack && e.z() <= bed.z + slack;
 }
 
-PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  const double theta = options.theta_crit_deg;
-  const int budget = options.cut_budget > 0 ? options.cut_budget : (theta <= 142.5 ? 3000 : 1000);
-  const double size = bounding_box(mesh).longest_side();
+namespace {
 
-  partition::SearchSettings base_settings;
-  base_settings.ctx.theta_crit_deg = theta - kAngleMarginDeg;
-  base_settings.ctx.model_size = size;
-  base_settings.ctx.tolerance =
-      options.paper_tolerance ? PrintabilityTolerance::paper(size) : PrintabilityTolerance::strict();
-  // Parts are judged with the whole model's numerical tolerances, as verify-partition judges them.
-  base_settings.ctx.tolerance.length_scale = bounding_box(mesh).diagonal();
-  base_settings.params = table1_parameters(theta, budget);
-  base_settings.bed = options.bed;
-
-  if (options.progress && !options.progress(0.0, "judging the input")) throw Cancelled();
+// One search over the whole cut budget, its threads in parallel: the fewest-part partition found
+// (empty if none), the cuts it made added to result.cuts.
+std::vector<partition::NodePtr> search_partition(const Mesh& mesh, const PartitionOptions& options,
+                                                 const partition::SearchSettings& base_settings, int budget,
+                                                 const ProgressCallback& progress, PartitionResult& result) {
+  if (progress && !progress(0.0, "judging the input")) throw Cancelled();
   std::vector<partition::NodePtr> roots;
   for (Mesh& component : components(mesh)) {
     roots.push_back(partition::make_node(std::move(component), std::nullopt, base_settings));
@@ -215,18 +206,17 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   bool cancelled = false;
   for (auto& search : searches) {
     while (search.wait_for(std::chrono::milliseconds(200)) != std::future_status::ready) {
-      if (options.progress && !cancelled) {
+      if (progress && !cancelled) {
         const int best = monitor.best_parts.load();
         const std::string stage =
             best > 0 ? "searching, best " + std::to_string(best) + " parts" : "searching, no partition yet";
-        if (!options.progress(std::min(1.0, monitor.cuts.load() / static_cast<double>(budget)), stage)) {
+        if (!progress(std::min(1.0, monitor.cuts.load() / static_cast<double>(budget)), stage)) {
           cancelled = true;
           monitor.cancelled = true;
         }
       }
     }
   }
-  PartitionResult result;
   result.threads = threads;
   std::vector<partition::SearchOutcome> outcomes;
   std::exception_ptr failure;
@@ -255,6 +245,41 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   }
   if (cancelled) throw Cancelled();
   if (failure) std::rethrow_exception(failure);
+  return best;
+}
+
+}  // namespace
+
+PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const double theta = options.theta_crit_deg;
+  const int budget = options.cut_budget > 0 ? options.cut_budget : (theta <= 142.5 ? 3000 : 1000);
+  const double size = bounding_box(mesh).longest_side();
+
+  partition::SearchSettings base_settings;
+  base_settings.ctx.theta_crit_deg = theta - kAngleMarginDeg;
+  base_settings.ctx.model_size = size;
+  base_settings.ctx.tolerance =
+      options.paper_tolerance ? PrintabilityTolerance::paper(size) : PrintabilityTolerance::strict();
+  if (options.ridges == RidgeRule::ignore) base_settings.ctx.tolerance.check_ridges = false;
+  // Parts are judged with the whole model's numerical tolerances, as verify-partition judges them.
+  base_settings.ctx.tolerance.length_scale = bounding_box(mesh).diagonal();
+  base_settings.params = table1_parameters(theta, budget);
+  base_settings.bed = options.bed;
+
+  PartitionResult result;
+  std::vector<partition::NodePtr> best = search_partition(mesh, options, base_settings, budget, options.progress, result);
+  if (best.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
+    base_settings.ctx.tolerance.check_ridges = false;
+    ProgressCallback progress;
+    if (options.progress) {
+      progress = [&](double fraction, std::string_view stage) {
+        return options.progress(fraction, "none free of ridges; faces and vertices only, " + std::string(stage));
+      };
+    }
+    best = search_partition(mesh, options, base_settings, budget, progress, result);
+  }
+  result.ridges_judged = base_settings.ctx.tolerance.check_ridges;
   if (best.empty()) {
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
@@ -267,6 +292,8 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   if (options.first_layer.active()) best = partition::give_first_layers(best, base_settings, options.first_layer, result.cuts);
 
   std::stable_sort(best.begin(), best.end(), [](const auto& a, const auto& b) { return a->volume > b->volume; });
+  PrintabilityTolerance ridge_check = PrintabilityTolerance::strict();
+  ridge_check.length_scale = base_settings.ctx.tolerance.length_scale;
   for (const auto& leaf : best) {
     PartitionPart part;
     part.build_direction = *leaf->build_direction;
@@ -278,6 +305,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     const PrintabilityReport report = check_printable(part.mesh, bed, theta, base_settings.ctx.tolerance);
     part.overhang_area = report.overhang_area;
     part.weighted_violation_area = report.weighted_violation_area;
+    if (!result.ridges_judged) part.unsupported_ridges = static_cast<int>(check_printable(part.mesh, bed, theta, ridge_check).unsupported_ridges.size());
     part.base_area = resting_area(part.mesh, Vec3::UnitZ());
     part.first_layer = !options.first_layer.active() || first_layer_trim(part.mesh, options.first_layer).has_value();
     result.parts.push_back(std::move(part));

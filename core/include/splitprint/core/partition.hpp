@@ -35,12 +35,22 @@ struct BuildVolume {
   double x = 250.0, y = 210.0, z = 210.0;  // mm; the xy footprint may turn by 90°
 };
 
+// Whether strict partitions must be free of ridges (printability.hpp): sharp keels lying nearly
+// flat, which the paper's conditions (faces and vertices) do not see and which print as strands in
+// the air. Some models have such keels wherever they are cut (a V-groove along a flat bottom).
+enum class RidgeRule {
+  prefer,   // judge ridges; when no partition is found, search again judging faces and vertices only
+  require,  // judge ridges; no partition without them
+  ignore,   // faces and vertices only, as the paper's strict conditions
+};
+
 struct PartitionOptions {
   double theta_crit_deg = 150.0;
   int cut_budget = 0;  // 0: 3000 at θcrit ≤ 142.5°, else 1000 (the paper's Table 2 protocol)
   std::uint64_t seed = 1;
   int threads = 0;     // 0: every hardware thread
   bool paper_tolerance = false;  // PrintabilityTolerance::paper(longest side) instead of strict
+  RidgeRule ridges = RidgeRule::prefer;  // strict only: the paper's rule never judges ridges
   BuildVolume bed;
   bool post_process = true;      // §4.5 merge and retraction
   // When active, post-processing stands or cuts each part so it has a first layer (first_layer.hpp):
@@ -57,6 +67,7 @@ struct PartitionPart {
   double base_area = 0.0;         // area of the faces on the bed
   double overhang_area = 0.0;     // area of faces beyond θcrit (non-zero only with paper tolerance)
   double weighted_violation_area = 0.0;
+  int unsupported_ridges = 0;     // ridges the strict check finds (non-zero only when ridges were not judged)
   // Whether the part has a first layer under PartitionOptions::first_layer (always, when that rule
   // is off). A sliver thinner than the rule all over has none whichever way it stands.
   bool first_layer = true;
@@ -64,10 +75,11 @@ struct PartitionPart {
 
 struct PartitionResult {
   std::vector<PartitionPart> parts;  // empty when no support-free partition was found
-  int cuts = 0;                      // plane cuts the search performed
+  int cuts = 0;                      // plane cuts the search performed (both searches under RidgeRule::prefer)
   int parts_before_post_processing = 0;
   double seconds = 0.0;
   int threads = 1;
+  bool ridges_judged = false;        // false under the paper's rule, RidgeRule::ignore, or prefer's second search
   bool found() const { return !parts.empty(); }
 };
 
