@@ -8,6 +8,7 @@
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/first_layer.hpp>
 #include <splitprint/core/partition.hpp>
+#include <splitprint/core/plane_cut.hpp>
 #include <splitprint/core/printability.hpp>
 
 #include <gtest/gtest.h>
@@ -241,6 +242,89 @@ TEST(PostProcess, APartOnACornerIsStoodOnItsBroadestFace) {
   ASSERT_EQ(settled.size(), 1u);
   EXPECT_NEAR(resting_area(settled[0]->mesh, *settled[0]->build_direction), 200.0, 1e-9);
   EXPECT_NEAR(std::abs(settled[0]->build_direction->z()), 1.0, 1e-12);
+}
+
+// An I-beam too long to stand on end (240 mm against the bed's 210 mm height) prints in no
+// direction at 135°: each flange overhangs one way or the other. Two parts do: cut through the
+// stem under the upper flange.
+Mesh i_beam() { return extruded_bitmap({"###", " # ", "###"}, 20, 240); }
+
+SearchSettings strict_settings(double theta, const Mesh& model, int budget) {
+  SearchSettings settings;
+  settings.ctx = context(theta, bounding_box(model).longest_side());
+  settings.ctx.tolerance.length_scale = bounding_box(model).diagonal();
+  settings.params = table1_parameters(theta, budget);
+  return settings;
+}
+
+// A piece of the cut tree as the whole model's search may leave it: the I-beam in three slabs.
+struct SlicedBeam {
+  NodePtr model, beam;
+  std::vector<NodePtr> leaves;
+};
+SlicedBeam sliced_beam(const SearchSettings& settings) {
+  SlicedBeam t;
+  t.model = make_node(box(10, 10, 10), std::nullopt, settings);  // stands for the input it came from
+  auto beam = make_node(i_beam(), std::nullopt, settings);
+  beam->parent = t.model;
+  t.beam = beam;
+  CutResult lower = plane_cut(beam->mesh, Plane{Vec3::UnitZ(), 20.0});
+  CutResult upper = plane_cut(lower.above.at(0), Plane{Vec3::UnitZ(), 40.0});
+  for (Mesh* slab : {&lower.below.at(0), &upper.below.at(0), &upper.above.at(0)}) {
+    auto leaf = make_node(std::move(*slab), std::nullopt, settings);
+    leaf->parent = t.beam;
+    t.leaves.push_back(leaf);
+  }
+  return t;
+}
+
+TEST(SearchPiecesAgain, FindsThePiecesSplitIntoThreeOrMoreParts) {
+  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SlicedBeam t = sliced_beam(settings);
+  ASSERT_FALSE(t.beam->printable());
+  for (const auto& leaf : t.leaves) ASSERT_TRUE(leaf->printable());
+  const auto pieces = split_pieces(t.leaves);
+  ASSERT_EQ(pieces.size(), 1u);  // the beam; never the input's own component
+  EXPECT_EQ(pieces[0].first, t.beam);
+  EXPECT_EQ(pieces[0].second, 3);
+  EXPECT_TRUE(split_pieces({t.leaves[0], t.leaves[1]}).empty());
+}
+
+TEST(SearchPiecesAgain, ASearchOfThePieceAloneMakesItTwoParts) {
+  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SlicedBeam t = sliced_beam(settings);
+  PartitionOptions options;
+  options.threads = 2;
+  PartitionResult result;
+  std::uint32_t stream = 0;
+  const std::vector<NodePtr> leaves = search_pieces_again(t.leaves, options, settings, 300, stream, result);
+  ASSERT_EQ(leaves.size(), 2u);
+  double volume = 0.0;
+  for (const auto& leaf : leaves) {
+    EXPECT_TRUE(leaf->printable());
+    volume += signed_volume(leaf->mesh);
+  }
+  EXPECT_NEAR(volume, signed_volume(i_beam()), 1e-6 * volume);
+  EXPECT_GT(result.cuts, 0);
+  EXPECT_LE(result.cuts, 300);
+  EXPECT_GE(stream, 1u);
+}
+
+// Every phase of the search (the whole model, its pieces alone, the whole again with what is left)
+// shares one budget.
+TEST(Partition, SpendsAtMostItsCutBudget) {
+  PartitionOptions options;
+  options.theta_crit_deg = 135;
+  options.cut_budget = 40;
+  options.post_process = false;  // its retraction cuts come on top
+  for (const Mesh& model : {test::jack(50), i_beam(), test::torus(30, 8, 32, 16)}) {
+    for (int threads : {1, 2}) {
+      options.threads = threads;
+      const PartitionResult result = partition_mesh(model, options);
+      EXPECT_TRUE(result.found());
+      EXPECT_LE(result.cuts, 40) << threads << " threads";
+    }
+  }
 }
 
 // A double cone of 45° flanks prints only standing on a tip, whole. With the rule, the partition

@@ -26,6 +26,11 @@ namespace splitprint::core {
 namespace {
 
 constexpr double kRetractionMm = 2.0;
+// The share of the cut budget kept for searching pieces of the best partition again, alone
+// (search_pieces_again). 0.3 and 0.5 made the same parts on 11 runs at 135° (docs/RESULTS.md).
+constexpr double kPieceSearchShare = 0.3;
+// Fewer cuts than this left over after the pieces' searches are not worth another whole search.
+constexpr int kLeftoverCuts = 50;
 // The search judges pieces this much stricter than θcrit: its rotations put limiting faces exactly
 // at its angle, and a part written as float32 STL must still pass at θcrit itself.
 constexpr double kAngleMarginDeg = 0.01;
@@ -169,83 +174,15 @@ bool fits_build_volume(const Mesh& posed, const BuildVolume& bed) {
 
 namespace {
 
-// One search over the whole cut budget, its threads in parallel: the fewest-part partition found
-// (empty if none), the cuts it made added to result.cuts.
-std::vector<partition::NodePtr> search_partition(const Mesh& mesh, const PartitionOptions& options,
-                                                 const partition::SearchSettings& base_settings, int budget,
-                                                 const ProgressCallback& progress, PartitionResult& result) {
-  if (progress && !progress(0.0, "judging the input")) throw Cancelled();
+// The input's components, judged: the roots of the cut tree.
+std::vector<partition::NodePtr> judged_components(const Mesh& mesh, const PartitionOptions& options,
+                                                  const partition::SearchSettings& settings) {
+  if (options.progress && !options.progress(0.0, "judging the input")) throw Cancelled();
   std::vector<partition::NodePtr> roots;
   for (Mesh& component : components(mesh)) {
-    roots.push_back(partition::make_node(std::move(component), std::nullopt, base_settings));
+    roots.push_back(partition::make_node(std::move(component), std::nullopt, settings));
   }
-
-  const int threads = std::max(
-      1, options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-  partition::SearchMonitor monitor;
-  std::vector<std::future<partition::SearchOutcome>> searches;
-  for (int t = 0; t < threads; ++t) {
-    partition::SearchSettings settings = base_settings;
-    settings.cut_budget = budget / threads + (t < budget % threads ? 1 : 0);
-    searches.push_back(std::async(std::launch::async, [settings, &roots, &monitor, seed = options.seed, t] {
-      std::seed_seq sequence{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
-                             static_cast<std::uint32_t>(t)};
-      partition::Rng rng(sequence);
-      try {
-        // The nodes cache primitives as the search finds them, so each thread searches its own.
-        std::vector<partition::NodePtr> own_roots;
-        for (const auto& root : roots) own_roots.push_back(std::make_shared<partition::Node>(*root));
-        return partition::run_search(own_roots, settings, rng, monitor);
-      } catch (...) {
-        monitor.cancelled = true;  // stop the other threads too; the exception reaches the caller
-        throw;
-      }
-    }));
-  }
-  // This thread reports progress while the searches run.
-  bool cancelled = false;
-  for (auto& search : searches) {
-    while (search.wait_for(std::chrono::milliseconds(200)) != std::future_status::ready) {
-      if (progress && !cancelled) {
-        const int best = monitor.best_parts.load();
-        const std::string stage =
-            best > 0 ? "searching, best " + std::to_string(best) + " parts" : "searching, no partition yet";
-        if (!progress(std::min(1.0, monitor.cuts.load() / static_cast<double>(budget)), stage)) {
-          cancelled = true;
-          monitor.cancelled = true;
-        }
-      }
-    }
-  }
-  result.threads = threads;
-  std::vector<partition::SearchOutcome> outcomes;
-  std::exception_ptr failure;
-  for (auto& search : searches) {
-    try {
-      outcomes.push_back(search.get());
-    } catch (...) {
-      if (!failure) failure = std::current_exception();
-    }
-  }
-  // Fewest parts among what each thread had found by the common stopping point; ties go to the
-  // earliest found, then to the first thread.
-  std::vector<partition::NodePtr> best;
-  int best_found_at = 0;
-  const int stop_at = monitor.stop_at_cut.load();
-  for (const auto& outcome : outcomes) {
-    // A thread may pass the stopping point before it hears of it; those cuts do not count.
-    result.cuts += std::min(outcome.cuts, stop_at);
-    const auto* found = outcome.best_within(stop_at);
-    if (found == nullptr) continue;
-    if (best.empty() || found->leaves.size() < best.size() ||
-        (found->leaves.size() == best.size() && found->found_at_cut < best_found_at)) {
-      best = found->leaves;
-      best_found_at = found->found_at_cut;
-    }
-  }
-  if (cancelled) throw Cancelled();
-  if (failure) std::rethrow_exception(failure);
-  return best;
+  return roots;
 }
 
 }  // namespace
@@ -268,7 +205,10 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   base_settings.bed = options.bed;
 
   PartitionResult result;
-  std::vector<partition::NodePtr> best = search_partition(mesh, options, base_settings, budget, options.progress, result);
+  const int reserve = static_cast<int>(kPieceSearchShare * budget);
+  std::vector<partition::NodePtr> roots = judged_components(mesh, options, base_settings);
+  std::vector<partition::NodePtr> best =
+      partition::search_partition(roots, options, base_settings, budget - reserve, 0, options.progress, result);
   if (best.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
     base_settings.ctx.tolerance.check_ridges = false;
     ProgressCallback progress;
@@ -277,9 +217,28 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
         return options.progress(fraction, "none free of ridges; faces and vertices only, " + std::string(stage));
       };
     }
-    best = search_partition(mesh, options, base_settings, budget, progress, result);
+    roots = judged_components(mesh, options, base_settings);
+    best = partition::search_partition(roots, options, base_settings, budget - reserve, 0, progress, result);
   }
   result.ridges_judged = base_settings.ctx.tolerance.check_ridges;
+  std::size_t fewest_possible = 0;  // a piece that does not print whole makes two parts at least
+  for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
+  if (best.size() > fewest_possible) {
+    std::uint32_t stream = 0;
+    best = partition::search_pieces_again(std::move(best), options, base_settings, budget - result.cuts, stream, result);
+    // Cuts the pieces did not need go to the whole model again.
+    const int used = result.cuts, left = budget - used;
+    if (best.size() > fewest_possible && left >= kLeftoverCuts) {
+      ProgressCallback progress;
+      if (options.progress) {
+        progress = [&](double fraction, std::string_view stage) {
+          return options.progress((used + fraction * left) / budget, stage);
+        };
+      }
+      auto again = partition::search_partition(roots, options, base_settings, left, ++stream, progress, result);
+      if (!again.empty() && again.size() < best.size()) best = std::move(again);
+    }
+  }
   if (best.empty()) {
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;

@@ -12,7 +12,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <future>
 #include <map>
+#include <string>
+#include <thread>
 
 namespace splitprint::core::partition {
 
@@ -483,6 +486,13 @@ std::vector<NodePtr> cut_for_first_layer(const NodePtr& leaf, const SearchSettin
   return {leaf};
 }
 
+bool descends_from(const NodePtr& leaf, const Node* piece) {
+  for (const Node* n = leaf->parent.get(); n; n = n->parent.get()) {
+    if (n == piece) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 std::vector<NodePtr> give_first_layers(const std::vector<NodePtr>& leaves, const SearchSettings& settings,
@@ -526,6 +536,131 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
                          SearchMonitor& monitor) {
   Search search(settings, rng, monitor);
   return search.run(roots);
+}
+
+std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
+                                      const SearchSettings& base_settings, int budget, std::uint32_t stream,
+                                      const ProgressCallback& progress, PartitionResult& result) {
+  const int threads = std::max(
+      1, options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  SearchMonitor monitor;
+  std::vector<std::future<SearchOutcome>> searches;
+  for (int t = 0; t < threads; ++t) {
+    SearchSettings settings = base_settings;
+    settings.cut_budget = budget / threads + (t < budget % threads ? 1 : 0);
+    searches.push_back(std::async(std::launch::async, [settings, &roots, &monitor, seed = options.seed, t, stream] {
+      // The whole model's search (stream 0) keeps the sequences it had before subtree searches existed.
+      std::vector<std::uint32_t> words{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                                       static_cast<std::uint32_t>(t)};
+      if (stream > 0) words.push_back(stream);
+      std::seed_seq sequence(words.begin(), words.end());
+      Rng rng(sequence);
+      try {
+        // The nodes cache primitives as the search finds them, so each thread searches its own.
+        std::vector<NodePtr> own_roots;
+        for (const auto& root : roots) own_roots.push_back(std::make_shared<Node>(*root));
+        return run_search(own_roots, settings, rng, monitor);
+      } catch (...) {
+        monitor.cancelled = true;  // stop the other threads too; the exception reaches the caller
+        throw;
+      }
+    }));
+  }
+  // This thread reports progress while the searches run.
+  bool cancelled = false;
+  for (auto& search : searches) {
+    while (search.wait_for(std::chrono::milliseconds(200)) != std::future_status::ready) {
+      if (progress && !cancelled) {
+        const int best = monitor.best_parts.load();
+        const std::string stage =
+            best > 0 ? "searching, best " + std::to_string(best) + " parts" : "searching, no partition yet";
+        if (!progress(std::min(1.0, monitor.cuts.load() / static_cast<double>(budget)), stage)) {
+          cancelled = true;
+          monitor.cancelled = true;
+        }
+      }
+    }
+  }
+  result.threads = threads;
+  std::vector<SearchOutcome> outcomes;
+  std::exception_ptr failure;
+  for (auto& search : searches) {
+    try {
+      outcomes.push_back(search.get());
+    } catch (...) {
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  // Fewest parts among what each thread had found by the common stopping point; ties go to the
+  // earliest found, then to the first thread.
+  std::vector<NodePtr> best;
+  int best_found_at = 0;
+  const int stop_at = monitor.stop_at_cut.load();
+  for (const auto& outcome : outcomes) {
+    // A thread may pass the stopping point before it hears of it; those cuts do not count.
+    result.cuts += std::min(outcome.cuts, stop_at);
+    const auto* found = outcome.best_within(stop_at);
+    if (found == nullptr) continue;
+    if (best.empty() || found->leaves.size() < best.size() ||
+        (found->leaves.size() == best.size() && found->found_at_cut < best_found_at)) {
+      best = found->leaves;
+      best_found_at = found->found_at_cut;
+    }
+  }
+  if (cancelled) throw Cancelled();
+  if (failure) std::rethrow_exception(failure);
+  return best;
+}
+
+std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& leaves) {
+  std::map<const Node*, std::pair<NodePtr, int>> inner;
+  for (const auto& leaf : leaves) {
+    for (NodePtr n = leaf->parent; n && n->parent; n = n->parent) {
+      auto& entry = inner[n.get()];
+      entry.first = n;
+      ++entry.second;
+    }
+  }
+  std::vector<std::pair<NodePtr, int>> pieces;
+  for (const auto& [key, entry] : inner) {
+    if (entry.second >= 3) pieces.push_back(entry);
+  }
+  std::sort(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second < b.second : a.first->volume > b.first->volume;
+  });
+  return pieces;
+}
+
+std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const PartitionOptions& options,
+                                         const SearchSettings& settings, int budget, std::uint32_t& stream,
+                                         PartitionResult& result) {
+  const double total = result.cuts + budget;  // progress counts the whole budget
+  for (bool improved = true; improved && budget > 0;) {
+    improved = false;
+    const auto pieces = split_pieces(leaves);
+    for (std::size_t k = 0; k < pieces.size() && budget > 0; ++k) {
+      const Node* piece = pieces[k].first.get();
+      const auto inside = [piece](const NodePtr& leaf) { return descends_from(leaf, piece); };
+      const auto parts = static_cast<std::size_t>(std::count_if(leaves.begin(), leaves.end(), inside));
+      if (parts < 3) continue;  // a search of a piece inside it already made it fewer
+      const int share = budget / static_cast<int>(pieces.size() - k);
+      const int cuts_before = result.cuts;
+      ProgressCallback progress;
+      if (options.progress) {
+        progress = [&](double fraction, std::string_view stage) {
+          return options.progress((cuts_before + fraction * share) / total,
+                                  "a piece of " + std::to_string(parts) + " parts alone, " + std::string(stage));
+        };
+      }
+      const auto found = search_partition({pieces[k].first}, options, settings, share, ++stream, progress, result);
+      budget -= result.cuts - cuts_before;
+      if (found.empty() || found.size() >= parts) continue;
+      std::erase_if(leaves, inside);
+      leaves.insert(leaves.end(), found.begin(), found.end());
+      improved = true;
+    }
+  }
+  return leaves;
 }
 
 std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,

@@ -7,6 +7,7 @@
 #include <splitprint/core/partition.hpp>
 
 #include <atomic>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -82,6 +83,27 @@ std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const Searc
 // The roots must be this thread's own.
 SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
                          SearchMonitor& monitor);
+
+// run_search on `roots` over `budget` cuts in options.threads threads (each with its own copies of
+// the roots), stopping all of them where one reached the fewest parts possible: the fewest-part
+// partition found (empty if none), ties to the earliest. `stream` keeps different searches' random
+// sequences apart (0: the whole model's first search). Adds the cuts made to result.cuts and sets
+// result.threads; throws Cancelled when options.progress asks to stop.
+std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
+                                      const SearchSettings& settings, int budget, std::uint32_t stream,
+                                      const ProgressCallback& progress, PartitionResult& result);
+
+// Pieces of the cut tree, other than the input's own components, that `leaves` split into at least
+// three parts: each with its leaf count, fewest first (ties: larger volume first).
+std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& leaves);
+
+// Searches each of split_pieces again, alone, sharing `budget` cuts (the whole model's search
+// spread its cuts over every piece at once): a piece that a new search splits into fewer parts has
+// its leaves replaced, and the pieces are visited again while that helps and cuts remain. Each
+// search takes the next `stream`.
+std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const PartitionOptions& options,
+                                         const SearchSettings& settings, int budget, std::uint32_t& stream,
+                                         PartitionResult& result);
 
 // §4.5: replaces sibling leaves by their parent where the parent prints from one of their
 // directions, and moves extracted pieces' cut planes back by `retraction` where every resulting
