@@ -35,6 +35,41 @@ constexpr int kLeftoverCuts = 50;
 // at its angle, and a part written as float32 STL must still pass at θcrit itself.
 constexpr double kAngleMarginDeg = 0.01;
 
+// Turns tried, and their step, when a part's float32 coordinates fail at θcrit (partition_mesh).
+constexpr int kRoundingTurns = 24;
+constexpr double kRoundingTurnDeg = 7.0;
+
+// x rounded to float32. Through a volatile: GCC 12 at -O3 with -frounding-math (which CGAL needs)
+// vectorises a double → float → double round trip into a plain copy of x and y.
+double rounded_to_float(double x) {
+  volatile float f = static_cast<float>(x);
+  return f;
+}
+
+// The mesh in the pose, its coordinates rounded to float32 as binary STL stores them.
+Mesh posed_as_written(const Mesh& mesh, const Eigen::Matrix4d& pose) {
+  Mesh posed = mesh;
+  transform(posed, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
+  for (auto v : posed.vertices()) {
+    const Vec3& p = posed.point(v);
+    posed.set_point(v, Vec3(rounded_to_float(p.x()), rounded_to_float(p.y()), rounded_to_float(p.z())));
+  }
+  return posed;
+}
+
+// The pose followed by a turn of `degrees` about +z, its lowest corner moved back to the origin.
+Eigen::Matrix4d turned_about_z(const Mesh& mesh, const Eigen::Matrix4d& pose, double degrees) {
+  Eigen::Matrix4d turned = Eigen::Matrix4d::Identity();
+  turned.topLeftCorner<3, 3>() = Eigen::AngleAxisd(degrees * std::numbers::pi / 180.0, Vec3::UnitZ()).toRotationMatrix();
+  turned = turned * pose;
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  for (auto v : mesh.vertices()) {
+    lo = lo.cwiseMin(Vec3(turned.topLeftCorner<3, 3>() * mesh.point(v) + turned.topRightCorner<3, 1>()));
+  }
+  turned.topRightCorner<3, 1>() -= lo;
+  return turned;
+}
+
 // The input's connected components: a plane below the whole mesh leaves every component above it.
 std::vector<Mesh> components(const Mesh& mesh) {
   const BoundingBox box = bounding_box(mesh);
@@ -205,40 +240,43 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   base_settings.bed = options.bed;
 
   PartitionResult result;
-  const int reserve = static_cast<int>(kPieceSearchShare * budget);
-  std::vector<partition::NodePtr> roots = judged_components(mesh, options, base_settings);
-  std::vector<partition::NodePtr> best =
-      partition::search_partition(roots, options, base_settings, budget - reserve, 0, options.progress, result);
-  if (best.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
-    base_settings.ctx.tolerance.check_ridges = false;
-    ProgressCallback progress;
-    if (options.progress) {
-      progress = [&](double fraction, std::string_view stage) {
-        return options.progress(fraction, "none free of ridges; faces and vertices only, " + std::string(stage));
-      };
-    }
+  std::uint32_t stream = 0;
+  std::vector<partition::NodePtr> roots;
+  // The search proper, over `budget` cuts: the whole model (a share kept back for its pieces), then
+  // each piece of what it found alone, then what the pieces left over to the whole model again.
+  auto search = [&](const std::string& stage_prefix) {
     roots = judged_components(mesh, options, base_settings);
-    best = partition::search_partition(roots, options, base_settings, budget - reserve, 0, progress, result);
-  }
-  result.ridges_judged = base_settings.ctx.tolerance.check_ridges;
-  std::size_t fewest_possible = 0;  // a piece that does not print whole makes two parts at least
-  for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
-  if (best.size() > fewest_possible) {
-    std::uint32_t stream = 0;
-    best = partition::search_pieces_again(std::move(best), options, base_settings, budget - result.cuts, stream, result);
-    // Cuts the pieces did not need go to the whole model again.
-    const int used = result.cuts, left = budget - used;
-    if (best.size() > fewest_possible && left >= kLeftoverCuts) {
-      ProgressCallback progress;
-      if (options.progress) {
-        progress = [&](double fraction, std::string_view stage) {
-          return options.progress((used + fraction * left) / budget, stage);
-        };
-      }
-      auto again = partition::search_partition(roots, options, base_settings, left, ++stream, progress, result);
+    const int start_cuts = result.cuts;
+    auto left = [&] { return budget - (result.cuts - start_cuts); };
+    auto progress_from_here = [&]() -> ProgressCallback {
+      if (!options.progress) return {};
+      const int used = budget - left(), share = left();
+      return [&options, used, share, budget, stage_prefix](double fraction, std::string_view stage) {
+        return options.progress((used + fraction * share) / budget, stage_prefix + std::string(stage));
+      };
+    };
+    const int reserve = static_cast<int>(kPieceSearchShare * budget);
+    std::vector<partition::NodePtr> best =
+        partition::search_partition(roots, options, base_settings, budget - reserve, stream++, progress_from_here(), result);
+    if (best.empty()) {  // nothing yet: the pieces' share goes to the whole model
+      return partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(), result);
+    }
+    std::size_t fewest_possible = 0;  // a piece that does not print whole makes two parts at least
+    for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
+    if (best.size() <= fewest_possible) return best;
+    best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result);
+    if (best.size() > fewest_possible && left() >= kLeftoverCuts) {
+      auto again = partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(), result);
       if (!again.empty() && again.size() < best.size()) best = std::move(again);
     }
+    return best;
+  };
+  std::vector<partition::NodePtr> best = search("");
+  if (best.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
+    base_settings.ctx.tolerance.check_ridges = false;
+    best = search("none free of ridges; faces and vertices only, ");
   }
+  result.ridges_judged = base_settings.ctx.tolerance.check_ridges;
   if (best.empty()) {
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
@@ -257,11 +295,22 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     PartitionPart part;
     part.build_direction = *leaf->build_direction;
     part.to_print = print_pose(leaf->mesh, part.build_direction, options.bed);
-    part.mesh = leaf->mesh;
-    transform(part.mesh, part.to_print.topLeftCorner<3, 3>(), part.to_print.topRightCorner<3, 1>());
-    part.volume = signed_volume(part.mesh);
+    part.mesh = posed_as_written(leaf->mesh, part.to_print);
     const Plane bed{Vec3::UnitZ(), 0.0};
-    const PrintabilityReport report = check_printable(part.mesh, bed, theta, base_settings.ctx.tolerance);
+    PrintabilityReport report = check_printable(part.mesh, bed, theta, base_settings.ctx.tolerance);
+    // Rounding to float32 turns the normals of skinny triangles: one the search left 0.01° inside
+    // θcrit can end beyond it. Turning the part about its build axis rounds its x and y anew.
+    for (int k = 1; k <= kRoundingTurns && !report.printable; ++k) {
+      const Eigen::Matrix4d pose = turned_about_z(leaf->mesh, part.to_print, k * kRoundingTurnDeg);
+      Mesh posed = posed_as_written(leaf->mesh, pose);
+      if (!fits_build_volume(posed, options.bed)) continue;
+      PrintabilityReport turned = check_printable(posed, bed, theta, base_settings.ctx.tolerance);
+      if (!turned.printable) continue;
+      part.to_print = pose;
+      part.mesh = std::move(posed);
+      report = std::move(turned);
+    }
+    part.volume = signed_volume(part.mesh);
     part.overhang_area = report.overhang_area;
     part.weighted_violation_area = report.weighted_violation_area;
     if (!result.ridges_judged) part.unsupported_ridges = static_cast<int>(check_printable(part.mesh, bed, theta, ridge_check).unsupported_ridges.size());

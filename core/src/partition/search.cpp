@@ -652,7 +652,7 @@ std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const Part
                                   "a piece of " + std::to_string(parts) + " parts alone, " + std::string(stage));
         };
       }
-      const auto found = search_partition({pieces[k].first}, options, settings, share, ++stream, progress, result);
+      const auto found = search_partition({pieces[k].first}, options, settings, share, stream++, progress, result);
       budget -= result.cuts - cuts_before;
       if (found.empty() || found.size() >= parts) continue;
       std::erase_if(leaves, inside);

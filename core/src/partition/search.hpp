@@ -100,7 +100,7 @@ std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& le
 // Searches each of split_pieces again, alone, sharing `budget` cuts (the whole model's search
 // spread its cuts over every piece at once): a piece that a new search splits into fewer parts has
 // its leaves replaced, and the pieces are visited again while that helps and cuts remain. Each
-// search takes the next `stream`.
+// search takes the next `stream` (and moves it on).
 std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const PartitionOptions& options,
                                          const SearchSettings& settings, int budget, std::uint32_t& stream,
                                          PartitionResult& result);
