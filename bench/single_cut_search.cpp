@@ -1,0 +1,130 @@
+// Can one plane cut a model into two printable parts? Random planes through the model, then a
+// hill climb from the planes that leave one of two pieces printable, lowering the other piece's
+// least weighted violation area (docs/RESULTS.md: hands at 150°, where the paper has 2 parts).
+//
+//   single_cut_search MODEL THETA PLANES CLIMBS SEED [paper|strict]
+//
+// MODEL is relative to ../shared/models (e.g. paper/hands.obj), scaled to 150 mm like RESULTS.md.
+
+#include "bench_models.hpp"
+
+#include <splitprint/core/orientation.hpp>
+#include <splitprint/core/plane_cut.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <string>
+
+namespace {
+
+using splitprint::core::CutResult;
+using splitprint::core::Mesh;
+using splitprint::core::OrientationOptions;
+using splitprint::core::Plane;
+using splitprint::core::Vec3;
+
+constexpr int kClimbSteps = 150;
+constexpr int kStepsPerHalving = 50;
+constexpr double kNormalStep = 0.1;   // Gaussian step of the normal's components
+constexpr double kOffsetStep = 3.0;   // mm
+constexpr double kTooManyPieces = 1e6;  // added to the violation of a plane making more than two
+
+struct Judged {
+  int pieces = 0;
+  int printable = 0;
+  double violation = std::numeric_limits<double>::infinity();  // sum over unprintable pieces
+};
+
+Judged judge(const Mesh& model, const Plane& plane, double theta, const OrientationOptions& options) {
+  Judged j;
+  CutResult cut;
+  try {
+    cut = splitprint::core::plane_cut(model, plane);
+  } catch (const std::exception&) {
+    return j;  // a section the cut refuses (self-intersecting): not a candidate
+  }
+  j.violation = 0.0;
+  for (const auto* side : {&cut.above, &cut.below}) {
+    for (const Mesh& piece : *side) {
+      ++j.pieces;
+      const auto found = splitprint::core::find_build_direction(piece, theta, options);
+      if (found.printable) {
+        ++j.printable;
+      } else {
+        j.violation += found.report.weighted_violation_area;
+      }
+    }
+  }
+  if (j.pieces > 2) j.violation += kTooManyPieces;
+  return j;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 6) {
+    std::fprintf(stderr, "usage: %s MODEL THETA PLANES CLIMBS SEED [paper|strict]\n", argv[0]);
+    return 2;
+  }
+  const Mesh& model = splitprint::bench::shared_model(argv[1]);
+  const double theta = std::atof(argv[2]);
+  const int planes = std::atoi(argv[3]);
+  const int climbs = std::atoi(argv[4]);
+  std::mt19937_64 rng(std::strtoull(argv[5], nullptr, 10));
+  const bool paper = argc < 7 || std::string(argv[6]) == "paper";
+
+  OrientationOptions options;
+  const double size = splitprint::core::bounding_box(model).longest_side();
+  options.tolerance = paper ? splitprint::core::PrintabilityTolerance::paper(size)
+                            : splitprint::core::PrintabilityTolerance::strict();
+  options.tolerance.length_scale = splitprint::core::bounding_box(model).diagonal();
+  options.rank_unprintable = true;  // the least violating direction of an unprintable piece
+
+  std::normal_distribution<double> gauss;
+  std::uniform_real_distribution<double> uniform(0.05, 0.95);
+  int all_printable = 0, fewest = 0, one_of_two = 0;
+  std::printf("| start plane | pieces | violation before | violation after %d steps |\n|---|---|---|---|\n", kClimbSteps);
+  for (int i = 0; i < planes; ++i) {
+    Vec3 normal = Vec3(gauss(rng), gauss(rng), gauss(rng)).normalized();
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (auto v : model.vertices()) {
+      lo = std::min(lo, normal.dot(model.point(v)));
+      hi = std::max(hi, normal.dot(model.point(v)));
+    }
+    double offset = lo + uniform(rng) * (hi - lo);
+    const Judged j = judge(model, Plane::from_normal_offset(normal, offset), theta, options);
+    if (j.pieces >= 2 && j.printable == j.pieces) {
+      ++all_printable;
+      fewest = fewest == 0 ? j.pieces : std::min(fewest, j.pieces);
+    }
+    if (j.pieces != 2 || j.printable != 1) continue;
+    ++one_of_two;
+    if (one_of_two > climbs) continue;
+    double violation = j.violation;
+    const double before = violation;
+    double normal_step = kNormalStep, offset_step = kOffsetStep;
+    for (int k = 0; k < kClimbSteps && violation > 0.0; ++k) {
+      const Vec3 n = (normal + normal_step * Vec3(gauss(rng), gauss(rng), gauss(rng))).normalized();
+      const double o = offset + offset_step * gauss(rng);
+      const Judged step = judge(model, Plane::from_normal_offset(n, o), theta, options);
+      if (step.violation < violation) {
+        violation = step.violation;
+        normal = n;
+        offset = o;
+      }
+      if (k % kStepsPerHalving == kStepsPerHalving - 1) {
+        normal_step /= 2.0;
+        offset_step /= 2.0;
+      }
+    }
+    std::printf("| %d | 2 | %.1f mm² | %.1f mm² |\n", i, before, violation);
+  }
+  std::printf("\n%d planes: %d leave every piece printable (fewest pieces %d), %d leave one of two pieces printable\n",
+              planes, all_printable, fewest, one_of_two);
+  const double allowed = options.tolerance.allowed_weighted_area;
+  std::printf("a piece prints while its weighted violation area is below %.1f mm²\n", allowed);
+  return 0;
+}
