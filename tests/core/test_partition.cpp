@@ -310,8 +310,9 @@ TEST(SearchPiecesAgain, ASearchOfThePieceAloneMakesItTwoParts) {
   EXPECT_GE(stream, 1u);
 }
 
-// Every phase of the search (the whole model, its pieces alone, the whole again with what is left)
-// shares one budget.
+// The search's phases (the whole model, its pieces alone, the whole again with what is left) share
+// one budget. These models mostly reach their fewest parts early; the pieces' own searches are held
+// to their share in SearchPiecesAgain.ASearchOfThePieceAloneMakesItTwoParts.
 TEST(Partition, SpendsAtMostItsCutBudget) {
   PartitionOptions options;
   options.theta_crit_deg = 135;

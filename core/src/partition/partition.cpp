@@ -27,7 +27,8 @@ namespace {
 
 constexpr double kRetractionMm = 2.0;
 // The share of the cut budget kept for searching pieces of the best partition again, alone
-// (search_pieces_again). 0.3 and 0.5 made the same parts on 11 runs at 135° (docs/RESULTS.md).
+// (search_pieces_again). At 135° (fertility, helix, octopus, sculpture; 11 runs, seeds 1-3) 0.3 and
+// 0.5 found the same parts on 10; octopus seed 3 made 10 parts at 0.3 and 9 at 0.5.
 constexpr double kPieceSearchShare = 0.3;
 // Fewer cuts than this left over after the pieces' searches are not worth another whole search.
 constexpr int kLeftoverCuts = 50;
