@@ -14,6 +14,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 
 namespace splitprint::core::partition {
 namespace {
@@ -148,6 +150,23 @@ TEST(ExtractBase, AnArchLegComesOffBelowTheBridge) {
   EXPECT_LT(cut->extracted_volume, 5000.0);
 }
 
+TEST(ExtractBase, TheUprightOfAnLComesOffBelowItsArm) {
+  // An L standing on its upright with the arm reaching out at the top: from the foot, the arm's
+  // underside overhangs, so the part extracted is the upright below it.
+  const Mesh ell = extruded_bitmap({"###", "#  ", "#  "}, 10, 10);
+  Rng rng(1);
+  const ProcedureContext ctx = context(150, 30);
+  const auto bases = candidate_bases(ell, ctx, rng);
+  const PlanarRegion* foot = region_at(bases, {0, 0, -1}, {5, 5, 0});
+  ASSERT_NE(foot, nullptr);
+  const auto cut = extract_base(ell, *foot, ctx);
+  ASSERT_TRUE(cut.has_value());
+  ASSERT_TRUE(cut->build_direction.has_value());
+  EXPECT_NEAR((*cut->build_direction - Vec3(0, 0, 1)).norm(), 0.0, 1e-12);
+  EXPECT_GE(cut->extracted_volume, 2000.0 - 1.0);  // the whole upright under the arm
+  EXPECT_LT(cut->extracted_volume, 4000.0);         // and not the arm's overhanging cells
+}
+
 // Every part of a result: closed (volume positive), in print pose (on z = 0, build direction +z),
 // printable there, fitting the bed, and the volumes adding up to the input's.
 void expect_valid_partition(const Mesh& input, const PartitionResult& result, double theta, const BuildVolume& bed,
@@ -189,6 +208,43 @@ TEST(Partition, AJackIsCutIntoPrintableParts) {
   expect_valid_partition(j, result, 135, options.bed);
   EXPECT_GE(result.parts.size(), 2u);
   EXPECT_LE(result.parts.size(), 4u);
+}
+
+TEST(Partition, AnLPrintsWholeLyingOnItsSide) {
+  // Standing, the arm overhangs; lying on its side the profile is on the bed and every wall is
+  // vertical: one part, built along the extrusion axis.
+  const Mesh ell = extruded_bitmap({"###", "#  ", "#  "}, 10, 10);
+  PartitionOptions options;
+  options.theta_crit_deg = 150;
+  options.cut_budget = 100;
+  const PartitionResult result = partition_mesh(ell, options);
+  expect_valid_partition(ell, result, 150, options.bed);
+  ASSERT_EQ(result.parts.size(), 1u);
+  EXPECT_NEAR(std::abs(result.parts[0].build_direction.y()), 1.0, 1e-9);
+  EXPECT_EQ(result.cuts, 0);
+}
+
+TEST(Partition, ASpoolIsCutThroughItsAxle) {
+  // Two 3x3 discs joined by a one-cell axle. Upright, the top disc overhangs; on a side, the axle
+  // and half of each disc hang over nothing. Cut through the axle, each half prints on its disc.
+  std::vector<std::array<int, 3>> cells{{1, 1, 1}};
+  for (int k : {0, 2}) {
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) cells.push_back({i, j, k});
+    }
+  }
+  const Mesh spool = test::voxel_solid(cells, 10);
+  PartitionOptions options;
+  options.theta_crit_deg = 150;
+  options.cut_budget = 200;
+  const PartitionResult result = partition_mesh(spool, options);
+  expect_valid_partition(spool, result, 150, options.bed);
+  ASSERT_EQ(result.parts.size(), 2u);
+  EXPECT_LT(result.cuts, options.cut_budget);  // two parts is the fewest possible: the search stops
+  for (const auto& part : result.parts) {
+    EXPECT_GT(part.volume, 9000.0 - 1.0);  // a disc and some of the axle
+    EXPECT_LT(part.volume, 10000.0 + 1.0);
+  }
 }
 
 TEST(Partition, IsDeterministicForASeedAndThreadCount) {
