@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <string>
 
 #include "paths.hpp"
@@ -23,6 +24,9 @@ struct PrepareCase {
   const char* model;
   double theta;
 };
+
+// How gtest names a case in its output (a byte dump otherwise).
+void PrintTo(const PrepareCase& c, std::ostream* os) { *os << c.model << " at " << c.theta << " deg"; }
 
 class PrepareModels : public ::testing::TestWithParam<PrepareCase> {};
 

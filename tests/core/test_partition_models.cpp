@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <ostream>
 
 namespace splitprint::core {
 namespace {
@@ -25,6 +26,13 @@ struct ModelCase {
   const char* ridges = "prefer";  // --ridges
   bool expect_ridges = false;     // no ridge-free partition within the budget: prefer falls back
 };
+
+// How gtest names a case in its output (a byte dump otherwise).
+void PrintTo(const ModelCase& c, std::ostream* os) {
+  *os << c.file << " at " << c.theta << " deg, " << c.cuts << " cuts";
+  if (c.first_layer > 0.0) *os << ", first layer " << c.first_layer << " mm";
+  *os << ", ridges " << c.ridges;
+}
 
 class PartitionModels : public ::testing::TestWithParam<ModelCase> {};
 

@@ -58,17 +58,29 @@ Mesh posed_as_written(const Mesh& mesh, const Eigen::Matrix4d& pose) {
   return posed;
 }
 
+// The bounds of the mesh turned by `rotation` (about the origin).
+BoundingBox rotated_bounds(const Mesh& mesh, const Eigen::Matrix3d& rotation) {
+  BoundingBox box{Vec3::Constant(std::numeric_limits<double>::infinity()), Vec3::Constant(-std::numeric_limits<double>::infinity())};
+  for (auto v : mesh.vertices()) {
+    const Vec3 p = rotation * mesh.point(v);
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+  return box;
+}
+
+// The rigid pose that turns the mesh by `rotation` and moves its lowest corner to the origin.
+Eigen::Matrix4d pose_from_origin(const Mesh& mesh, const Eigen::Matrix3d& rotation) {
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+  pose.topLeftCorner<3, 3>() = rotation;
+  pose.topRightCorner<3, 1>() = -rotated_bounds(mesh, rotation).min;
+  return pose;
+}
+
 // The pose followed by a turn of `degrees` about +z, its lowest corner moved back to the origin.
 Eigen::Matrix4d turned_about_z(const Mesh& mesh, const Eigen::Matrix4d& pose, double degrees) {
-  Eigen::Matrix4d turned = Eigen::Matrix4d::Identity();
-  turned.topLeftCorner<3, 3>() = Eigen::AngleAxisd(degrees * std::numbers::pi / 180.0, Vec3::UnitZ()).toRotationMatrix();
-  turned = turned * pose;
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-  for (auto v : mesh.vertices()) {
-    lo = lo.cwiseMin(Vec3(turned.topLeftCorner<3, 3>() * mesh.point(v) + turned.topRightCorner<3, 1>()));
-  }
-  turned.topRightCorner<3, 1>() -= lo;
-  return turned;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(degrees * std::numbers::pi / 180.0, Vec3::UnitZ()).toRotationMatrix();
+  return pose_from_origin(mesh, turn * pose.topLeftCorner<3, 3>());
 }
 
 // The input's connected components: a plane below the whole mesh leaves every component above it.
@@ -180,26 +192,13 @@ SearchParameters table1_parameters(double theta_crit_deg, int cut_budget) {
 Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const BuildVolume& bed) {
   const Eigen::Matrix3d up =
       Eigen::Quaterniond::FromTwoVectors(build_direction.normalized(), Vec3::UnitZ()).toRotationMatrix();
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-  Vec3 hi = -lo;
-  for (auto v : mesh.vertices()) {
-    const Vec3 p = up * mesh.point(v);
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  Eigen::Matrix3d rotation = up;
-  const Vec3 extent = hi - lo;
+  const Vec3 extent = rotated_bounds(mesh, up).extent();
   // Turn the footprint a quarter when its long side fits only along the bed's other axis.
   if ((extent.x() > bed.x || extent.y() > bed.y) && extent.y() <= bed.x && extent.x() <= bed.y) {
     const Eigen::Matrix3d quarter = Eigen::AngleAxisd(std::numbers::pi / 2.0, Vec3::UnitZ()).toRotationMatrix();
-    rotation = quarter * up;
-    const Vec3 a = quarter * lo, b = quarter * hi;
-    lo = a.cwiseMin(b);
+    return pose_from_origin(mesh, quarter * up);
   }
-  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
-  pose.topLeftCorner<3, 3>() = rotation;
-  pose.topRightCorner<3, 1>() = -lo;
-  return pose;
+  return pose_from_origin(mesh, up);
 }
 
 bool fits_build_volume(const Mesh& posed, const BuildVolume& bed) {
