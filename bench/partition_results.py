@@ -83,6 +83,7 @@ def write_results(path, rows, paper, commands):
         lines.append(f"| {name} | {faces} | {theta} | {mode} | {len(runs)} | {parts} | {secs:.1f} | "
                      f"{', '.join(verdicts)} | {pparts if pparts else 'none' if paper.get(name) else '-'} | "
                      f"{psec if psec is not None else '-'} |")
+    lines += summary_lines(rows, paper)
     # Notes written by hand below the table survive the rewrite.
     notes = ""
     if os.path.exists(path):
@@ -90,6 +91,37 @@ def write_results(path, rows, paper, commands):
         at = old.find("\n" + NOTES_HEADING)
         notes = old[at:] if at >= 0 else ""
     open(path, "w").write("\n".join(lines) + "\n" + notes)
+
+
+def summary_lines(rows, paper):
+    """Per mode, over the rows where the paper has a result: parts and time against the paper's."""
+    lines = ["", "## Summary (written by the script)", ""]
+    for mode in ("paper", "strict"):
+        at_most, above, fast, ratios, beyond = [], [], [], [], []
+        for (name, theta, m), runs in rows.items():
+            psec, pp = paper.get(name, ("-", {}))[1].get(theta, (None, None))
+            found = [r["parts"] for r in runs if r["parts"] is not None]
+            if m == mode and name in paper and not pp:
+                beyond.append(f"{name} {theta}°: {min(found) if found else 'none'}")
+            if m != mode or not pp:
+                continue
+            label = f"{name} {theta}°"
+            if found:
+                (at_most if min(found) <= pp else above).append(f"{label} ({min(found)}/{pp})")
+            ratio = statistics.median(r["seconds"] for r in runs) / psec
+            ratios.append(ratio)
+            if ratio <= 0.1:
+                fast.append(label)
+        if not ratios:
+            continue
+        n = len(ratios)
+        lines += [f"- {mode}: fewest parts ≤ the paper's on {len(at_most)} of {n} rows; more on "
+                  f"{len(above)}: {', '.join(above) or 'none'} (ours/paper's);",
+                  f"  time ≤ 1/10 of the paper's on {len(fast)} of {n} rows ({', '.join(fast) or 'none'}); "
+                  f"median time ratio {statistics.median(ratios):.2f}, range {min(ratios):.2f}-{max(ratios):.2f}."]
+        if beyond:
+            lines.append(f"  Where the paper has no result, fewest parts: {', '.join(beyond)}.")
+    return lines
 
 
 def main():
@@ -108,7 +140,14 @@ def main():
     ap.add_argument("--rerun", action="store_true",
                     help="with --resume: run the selected jobs again, replacing their recorded runs "
                          "(after a change that moves their times or parts)")
+    ap.add_argument("--render", action="store_true",
+                    help="only rewrite OUT from the runs recorded in its .json")
     a = ap.parse_args()
+    if a.render:
+        record = os.path.splitext(a.out)[0] + ".json"
+        saved = json.load(open(record))
+        write_results(a.out, table_rows(saved["runs"], paper_table()), paper_table(), saved["commands"])
+        return
     if a.rerun and not a.resume:
         ap.error("--rerun needs --resume")
     paper = paper_table()
