@@ -1,6 +1,9 @@
 // Can one plane cut a model into two printable parts? Random planes through the model, then a
 // hill climb from the planes that leave one of two pieces printable, lowering the other piece's
 // least weighted violation area (docs/RESULTS.md: hands at 150°, where the paper has 2 parts).
+// For each plane that leaves every piece printable, it also says whether each side's pieces
+// print standing on the cut together (one shared base, as the authors' implementation prints
+// merged parts): such a plane makes two parts by that count.
 //
 //   single_cut_search MODEL THETA PLANES CLIMBS SEED [paper|strict]
 //
@@ -10,6 +13,7 @@
 
 #include <splitprint/core/orientation.hpp>
 #include <splitprint/core/plane_cut.hpp>
+#include <splitprint/core/printability.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -36,6 +40,9 @@ struct Judged {
   int pieces = 0;
   int printable = 0;
   double violation = std::numeric_limits<double>::infinity();  // sum over unprintable pieces
+  int pieces_above = 0;
+  bool above_on_cut = true;  // every piece above prints standing on the cut (build direction +normal)
+  bool below_on_cut = true;  // likewise below (build direction -normal)
 };
 
 Judged judge(const Mesh& model, const Plane& plane, double theta, const OrientationOptions& options) {
@@ -47,6 +54,14 @@ Judged judge(const Mesh& model, const Plane& plane, double theta, const Orientat
     return j;  // a section the cut refuses (self-intersecting): not a candidate
   }
   j.violation = 0.0;
+  j.pieces_above = static_cast<int>(cut.above.size());
+  const Plane under_above = plane, under_below{-plane.normal, -plane.offset};
+  for (const Mesh& piece : cut.above) {
+    j.above_on_cut = j.above_on_cut && splitprint::core::check_printable(piece, under_above, theta, options.tolerance).printable;
+  }
+  for (const Mesh& piece : cut.below) {
+    j.below_on_cut = j.below_on_cut && splitprint::core::check_printable(piece, under_below, theta, options.tolerance).printable;
+  }
   for (const auto* side : {&cut.above, &cut.below}) {
     for (const Mesh& piece : *side) {
       ++j.pieces;
@@ -85,7 +100,7 @@ int main(int argc, char** argv) {
 
   std::normal_distribution<double> gauss;
   std::uniform_real_distribution<double> uniform(0.05, 0.95);
-  int all_printable = 0, fewest = 0, one_of_two = 0;
+  int all_printable = 0, fewest = 0, one_of_two = 0, two_shared_bases = 0;
   std::printf("| start plane | pieces | violation before | violation after %d steps |\n|---|---|---|---|\n", kClimbSteps);
   for (int i = 0; i < planes; ++i) {
     Vec3 normal = Vec3(gauss(rng), gauss(rng), gauss(rng)).normalized();
@@ -99,6 +114,10 @@ int main(int argc, char** argv) {
     if (j.pieces >= 2 && j.printable == j.pieces) {
       ++all_printable;
       fewest = fewest == 0 ? j.pieces : std::min(fewest, j.pieces);
+      if (j.above_on_cut && j.below_on_cut) ++two_shared_bases;
+      std::fprintf(stderr, "plane %d: every piece prints; %d above (%s on the cut), %d below (%s on the cut)\n", i,
+                   j.pieces_above, j.above_on_cut ? "all" : "not all", j.pieces - j.pieces_above,
+                   j.below_on_cut ? "all" : "not all");
     }
     if (j.pieces != 2 || j.printable != 1) continue;
     ++one_of_two;
@@ -124,6 +143,8 @@ int main(int argc, char** argv) {
   }
   std::printf("\n%d planes: %d leave every piece printable (fewest pieces %d), %d leave one of two pieces printable\n",
               planes, all_printable, fewest, one_of_two);
+  std::printf("%d of those print each side's pieces together on the cut: two parts by the authors' count\n",
+              two_shared_bases);
   const double allowed = options.tolerance.allowed_weighted_area;
   std::printf("a piece prints while its weighted violation area is below %.1f mm²\n", allowed);
   return 0;
