@@ -178,9 +178,8 @@ void run(const PartitionCommand& command) {
   };
   const core::PartitionResult result = core::partition_mesh(loaded.mesh, options);
   if (!result.found()) {
-    throw CommandFailed("no support-free partition of " + command.model.model + " at theta " +
-                            std::to_string(command.theta_crit_deg) + " found within " + std::to_string(result.cuts) +
-                            " cuts; nothing written (try more --cuts or another --seed)",
+    throw CommandFailed(core::no_partition_message(command.model.model, command.theta_crit_deg, result) +
+                            "; nothing written (try more --cuts or another --seed)",
                         4);
   }
 

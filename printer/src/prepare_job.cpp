@@ -218,9 +218,8 @@ core::PartitionResult partition(const core::Mesh& mesh, const PrinterProfile& pr
   core::PartitionResult result = core::partition_mesh(mesh, partition_options);
   if (!result.found()) {
     throw JobFailed{prepare_error(PrepareErrc::no_partition,
-                                  "no support-free partition of " + options.source + " at theta " +
-                                      std::to_string(theta_crit_deg) + " found within " + std::to_string(result.cuts) +
-                                      " cuts (try a larger cut budget or another seed)")};
+                                  core::no_partition_message(options.source, theta_crit_deg, result) +
+                                      " (try a larger cut budget or another seed)")};
   }
   return result;
 }

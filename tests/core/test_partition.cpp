@@ -410,6 +410,18 @@ TEST(PartitionFirstLayer, ADoubleConeOnItsTipIsCutForAFirstLayer) {
   EXPECT_GT(cut.cuts, whole.cuts);
 }
 
+TEST(Partition, TheNoPartitionMessageNamesBothSearchesOfTheRidgeFallback) {
+  PartitionResult result;
+  result.cuts = 3000;
+  EXPECT_EQ(no_partition_message("knot.obj", 135, result),
+            "no support-free partition of knot.obj at theta 135 found within 3000 cuts");
+  result.cuts = 6000;
+  result.ridge_fallback_cuts = 3000;
+  EXPECT_EQ(no_partition_message("knot.obj", 137.5, result),
+            "no support-free partition of knot.obj at theta 137.5 found within 6000 cuts (3000 judging ridges, then "
+            "3000 judging faces and vertices only)");
+}
+
 TEST(Partition, Table1ParametersFollowThetaAndBudget) {
   const SearchParameters p135 = table1_parameters(135, 3000);
   EXPECT_DOUBLE_EQ(p135.p_call, 0.985);

@@ -18,6 +18,7 @@
 #include <future>
 #include <limits>
 #include <numbers>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -222,6 +223,17 @@ std::vector<partition::NodePtr> judged_components(const Mesh& mesh, const Partit
 
 }  // namespace
 
+std::string no_partition_message(const std::string& model, double theta_crit_deg, const PartitionResult& result) {
+  std::ostringstream message;
+  message << "no support-free partition of " << model << " at theta " << theta_crit_deg << " found within "
+          << result.cuts << " cuts";
+  if (result.ridge_fallback_cuts > 0) {
+    message << " (" << result.cuts - result.ridge_fallback_cuts << " judging ridges, then "
+            << result.ridge_fallback_cuts << " judging faces and vertices only)";
+  }
+  return message.str();
+}
+
 PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const double theta = options.theta_crit_deg;
@@ -274,7 +286,9 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   std::vector<partition::NodePtr> best = search("");
   if (best.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
     base_settings.ctx.tolerance.check_ridges = false;
+    const int cuts_judging_ridges = result.cuts;
     best = search("none free of ridges; faces and vertices only, ");
+    result.ridge_fallback_cuts = result.cuts - cuts_judging_ridges;
   }
   result.ridges_judged = base_settings.ctx.tolerance.check_ridges;
   if (best.empty()) {

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace splitprint::core {
@@ -80,8 +81,13 @@ struct PartitionResult {
   double seconds = 0.0;
   int threads = 1;
   bool ridges_judged = false;        // false under the paper's rule, RidgeRule::ignore, or prefer's second search
+  int ridge_fallback_cuts = 0;       // of `cuts`, those of prefer's second search (faces and vertices only)
   bool found() const { return !parts.empty(); }
 };
+
+// What a search that found nothing tried, for its error message: "no support-free partition of
+// MODEL at theta 135 found within 3000 cuts", naming both searches when RidgeRule::prefer ran two.
+std::string no_partition_message(const std::string& model, double theta_crit_deg, const PartitionResult& result);
 
 // The input must be a closed, oriented 2-manifold (one or more components). Deterministic for a
 // given seed and thread count. Throws Cancelled when the progress callback asks to stop.
