@@ -60,6 +60,7 @@ def run_one(cli, model, theta, seed, mode, timeout):
     v = subprocess.run(verify, capture_output=True, text=True)
     subprocess.run(["rm", "-rf", out])
     return {"parts": len(spec["parts"]), "seconds": seconds, "verify": "OK" if v.returncode == 0 else "FAIL",
+            "best_found_seconds": spec["stats"].get("best_found_seconds"),
             "verify_output": v.stdout.strip().splitlines()[-1:]}
 
 
@@ -70,17 +71,21 @@ def write_results(path, rows, paper, commands):
              "cut budget 3k at 135°, 1k at 150°/160°; `splitprint partition` default threads (both cores).",
              "parts: min / median over the seeds run; seconds: median wall time of the whole command",
              "(this machine's 2 cores are shared with other work, so times are pessimistic).",
-             "verify: ../shared/tools/verify-partition on every output (--paper-tolerance in paper mode).", "",
-             "| model | faces | θcrit | mode | seeds | parts min/median | seconds | verify | paper parts | paper seconds |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "verify: ../shared/tools/verify-partition on every output (--paper-tolerance in paper mode).",
+             "best found: median of `stats.best_found_seconds` in partition.json, when the search found the",
+             "partition it kept (the rest of the budget found nothing better); '-' for runs from before it was recorded.", "",
+             "| model | faces | θcrit | mode | seeds | parts min/median | seconds | best found (s) | verify | paper parts | paper seconds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for (name, theta, mode), runs in rows.items():
         faces, ptab = paper.get(name, ("-", {}))
         psec, pparts = ptab.get(theta, (None, None))
         found = [r["parts"] for r in runs if r["parts"] is not None]
         parts = f"{min(found)} / {statistics.median(found):g}" if found else "none"
         secs = statistics.median(r["seconds"] for r in runs)
+        best = best_found(runs)
         verdicts = sorted(set(r["verify"] for r in runs))
         lines.append(f"| {name} | {faces} | {theta} | {mode} | {len(runs)} | {parts} | {secs:.1f} | "
+                     f"{'-' if best is None else f'{best:.1f}'} | "
                      f"{', '.join(verdicts)} | {pparts if pparts else 'none' if paper.get(name) else '-'} | "
                      f"{psec if psec is not None else '-'} |")
     lines += summary_lines(rows, paper)
@@ -93,11 +98,19 @@ def write_results(path, rows, paper, commands):
     open(path, "w").write("\n".join(lines) + "\n" + notes)
 
 
+def best_found(runs):
+    """Median best_found_seconds over the runs, if every run that found a partition recorded it."""
+    found = [r.get("best_found_seconds") for r in runs if r["parts"] is not None]
+    if not found or any(b is None for b in found):
+        return None
+    return statistics.median(found)
+
+
 def summary_lines(rows, paper):
     """Per mode, over the rows where the paper has a result: parts and time against the paper's."""
     lines = ["", "## Summary (written by the script)", ""]
     for mode in ("paper", "strict"):
-        at_most, above, fast, ratios, beyond = [], [], [], [], []
+        at_most, above, fast, ratios, beyond, best_fast, best_rows = [], [], [], [], [], [], 0
         for (name, theta, m), runs in rows.items():
             psec, pp = paper.get(name, ("-", {}))[1].get(theta, (None, None))
             found = [r["parts"] for r in runs if r["parts"] is not None]
@@ -112,6 +125,11 @@ def summary_lines(rows, paper):
             ratios.append(ratio)
             if ratio <= 0.1:
                 fast.append(label)
+            best = best_found(runs)
+            if best is not None:
+                best_rows += 1
+                if best / psec <= 0.1:
+                    best_fast.append(label)
         if not ratios:
             continue
         n = len(ratios)
@@ -119,6 +137,9 @@ def summary_lines(rows, paper):
                   f"{len(above)}: {', '.join(above) or 'none'} (ours/paper's);",
                   f"  time ≤ 1/10 of the paper's on {len(fast)} of {n} rows ({', '.join(fast) or 'none'}); "
                   f"median time ratio {statistics.median(ratios):.2f}, range {min(ratios):.2f}-{max(ratios):.2f}."]
+        if best_rows:
+            lines.append(f"  The kept partition was found within 1/10 of the paper's time on {len(best_fast)} of the "
+                         f"{best_rows} rows that record it ({', '.join(best_fast) or 'none'}).")
         if beyond:
             lines.append(f"  Where the paper has no result, fewest parts: {', '.join(beyond)}.")
     return lines

@@ -117,6 +117,7 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
              {"stats",
               {{"cuts", result.cuts},
                {"seconds", result.seconds},
+               {"best_found_seconds", result.best_found_seconds},
                {"seed", command.seed},
                {"threads", result.threads},
                {"parts_before_post_processing", result.parts_before_post_processing}}}};

@@ -82,10 +82,38 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
     // partition.json says which parts have no first layer: slivers thin all over, which stay rare.
     const bool has_first_layer = !first_layer.active() || first_layer_trim(part.mesh, first_layer).has_value();
     EXPECT_EQ(summary["parts"][i]["first_layer"].get<bool>(), has_first_layer) << name;
+    // The rest of the output contract for this part.
+    const nlohmann::json& entry = summary["parts"][i];
+    EXPECT_EQ(entry["file"].get<std::string>(), name);
+    EXPECT_EQ(entry["faces"].get<std::size_t>(), part.mesh.n_faces()) << name;
+    EXPECT_NEAR(entry["volume_mm3"].get<double>(), signed_volume(part.mesh), 1e-3 * signed_volume(part.mesh)) << name;
+    EXPECT_GE(entry["base_area_mm2"].get<double>(), 0.0) << name;  // 0: on a point or an edge (a tip)
+    ASSERT_EQ(entry["to_print"].size(), 4u) << name;  // rows
+    Eigen::Matrix4d to_print;
+    for (std::size_t row = 0; row < 4; ++row) {
+      ASSERT_EQ(entry["to_print"][row].size(), 4u) << name;
+      for (std::size_t col = 0; col < 4; ++col) {
+        to_print(static_cast<int>(row), static_cast<int>(col)) = entry["to_print"][row][col].get<double>();
+      }
+    }
+    const Eigen::Matrix3d r = to_print.topLeftCorner<3, 3>();
+    EXPECT_NEAR((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-9) << name;
+    EXPECT_NEAR(r.determinant(), 1.0, 1e-9) << name;
+    EXPECT_EQ(to_print.row(3), Eigen::RowVector4d(0, 0, 0, 1)) << name;
     if (!has_first_layer) without_first_layer += signed_volume(part.mesh);
     total += signed_volume(part.mesh);
   }
   EXPECT_NEAR(total, signed_volume(input), 2e-3 * signed_volume(input));
+  EXPECT_EQ(summary["theta_crit_deg"].get<double>(), c.theta);
+  EXPECT_EQ(summary["units"].get<std::string>(), "mm");
+  EXPECT_EQ(summary["input"].get<std::string>(), path.string());
+  const nlohmann::json& stats = summary["stats"];
+  EXPECT_GT(stats["cuts"].get<int>(), 0);
+  EXPECT_LE(stats["cuts"].get<int>(), (c.expect_ridges ? 2 : 1) * c.cuts + 100);  // + post-processing's cuts
+  EXPECT_EQ(stats["seed"].get<int>(), 1);
+  EXPECT_GE(stats["threads"].get<int>(), 1);
+  EXPECT_GE(stats["best_found_seconds"].get<double>(), 0.0);
+  EXPECT_LE(stats["best_found_seconds"].get<double>(), stats["seconds"].get<double>());
   // octopus at 150°, 300 cuts, seed 1: one sliver of 14.7 mm³ in 101,000 (15 parts before the
   // pieces were searched again and 2.5 mm³ then; 12 now).
   EXPECT_LT(without_first_layer, 2e-4 * signed_volume(input));

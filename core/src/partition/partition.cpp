@@ -254,6 +254,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   PartitionResult result;
   std::uint32_t stream = 0;
   std::vector<partition::NodePtr> roots;
+  std::chrono::steady_clock::time_point best_when = start;  // when the partition kept was found
   // The search proper, over `budget` cuts: the whole model (a share kept back for its pieces), then
   // each piece of what it found alone, then what the pieces left over to the whole model again.
   auto search = [&](const std::string& stage_prefix) {
@@ -268,18 +269,24 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
       };
     };
     const int reserve = static_cast<int>(kPieceSearchShare * budget);
-    std::vector<partition::NodePtr> best =
-        partition::search_partition(roots, options, base_settings, budget - reserve, stream++, progress_from_here(), result);
+    std::vector<partition::NodePtr> best = partition::search_partition(
+        roots, options, base_settings, budget - reserve, stream++, progress_from_here(), result, &best_when);
     if (best.empty()) {  // nothing yet: the pieces' share goes to the whole model
-      return partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(), result);
+      return partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(), result,
+                                         &best_when);
     }
     std::size_t fewest_possible = 0;  // a piece that does not print whole makes two parts at least
     for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
     if (best.size() <= fewest_possible) return best;
-    best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result);
+    best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
     if (best.size() > fewest_possible && left() >= kLeftoverCuts) {
-      auto again = partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(), result);
-      if (!again.empty() && again.size() < best.size()) best = std::move(again);
+      std::chrono::steady_clock::time_point again_when{};
+      auto again = partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(),
+                                               result, &again_when);
+      if (!again.empty() && again.size() < best.size()) {
+        best = std::move(again);
+        best_when = again_when;
+      }
     }
     return best;
   };
@@ -296,6 +303,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     return result;
   }
   result.parts_before_post_processing = static_cast<int>(best.size());
+  result.best_found_seconds = std::chrono::duration<double>(best_when - start).count();
   if (options.post_process) {
     if (options.progress && !options.progress(1.0, "post-processing")) throw Cancelled();
     best = partition::post_process(std::move(best), base_settings, kRetractionMm, result.cuts);

@@ -193,7 +193,7 @@ class Search {
 
   SearchOutcome run(const std::vector<NodePtr>& roots) {
     if (std::all_of(roots.begin(), roots.end(), [](const NodePtr& n) { return n->printable(); })) {
-      outcome_.improvements.push_back({0, roots});
+      outcome_.improvements.push_back({0, roots, std::chrono::steady_clock::now()});
       return outcome_;
     }
     // A piece that does not print whole needs at least two parts.
@@ -236,7 +236,7 @@ class Search {
         next.insert(next.end(), pieces.begin(), pieces.end());
         if (std::all_of(next.begin(), next.end(), [](const NodePtr& n) { return n->printable(); })) {
           if (outcome_.improvements.empty() || next.size() < outcome_.improvements.back().leaves.size()) {
-            outcome_.improvements.push_back({cuts_, next});
+            outcome_.improvements.push_back({cuts_, next, std::chrono::steady_clock::now()});
             // The paper then searches only shallower levels; searching the best's own level too
             // finds partitions that need as many cuts but make fewer parts.
             max_depth_ = depth + 1;
@@ -540,7 +540,8 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
 
 std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
                                       const SearchSettings& base_settings, int budget, std::uint32_t stream,
-                                      const ProgressCallback& progress, PartitionResult& result) {
+                                      const ProgressCallback& progress, PartitionResult& result,
+                                      std::chrono::steady_clock::time_point* found_when) {
   const int threads = std::max(
       1, options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   SearchMonitor monitor;
@@ -595,6 +596,7 @@ std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const P
   // earliest found, then to the first thread.
   std::vector<NodePtr> best;
   int best_found_at = 0;
+  std::chrono::steady_clock::time_point best_when{};
   const int stop_at = monitor.stop_at_cut.load();
   for (const auto& outcome : outcomes) {
     // A thread may pass the stopping point before it hears of it; those cuts do not count.
@@ -605,10 +607,12 @@ std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const P
         (found->leaves.size() == best.size() && found->found_at_cut < best_found_at)) {
       best = found->leaves;
       best_found_at = found->found_at_cut;
+      best_when = found->found_when;
     }
   }
   if (cancelled) throw Cancelled();
   if (failure) std::rethrow_exception(failure);
+  if (found_when && !best.empty()) *found_when = best_when;
   return best;
 }
 
@@ -633,7 +637,7 @@ std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& le
 
 std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const PartitionOptions& options,
                                          const SearchSettings& settings, int budget, std::uint32_t& stream,
-                                         PartitionResult& result) {
+                                         PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
   const double total = result.cuts + budget;  // progress counts the whole budget
   for (bool improved = true; improved && budget > 0;) {
     improved = false;
@@ -652,9 +656,11 @@ std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const Part
                                   "a piece of " + std::to_string(parts) + " parts alone, " + std::string(stage));
         };
       }
-      const auto found = search_partition({pieces[k].first}, options, settings, share, stream++, progress, result);
+      std::chrono::steady_clock::time_point when{};
+      const auto found = search_partition({pieces[k].first}, options, settings, share, stream++, progress, result, &when);
       budget -= result.cuts - cuts_before;
       if (found.empty() || found.size() >= parts) continue;
+      if (improved_when) *improved_when = when;
       std::erase_if(leaves, inside);
       leaves.insert(leaves.end(), found.begin(), found.end());
       improved = true;

@@ -7,6 +7,7 @@
 #include <splitprint/core/partition.hpp>
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -69,6 +70,7 @@ struct SearchOutcome {
   struct Improvement {
     int found_at_cut = 0;
     std::vector<NodePtr> leaves;
+    std::chrono::steady_clock::time_point found_when{};
   };
   std::vector<Improvement> improvements;  // fewer parts each time
   int cuts = 0;
@@ -88,10 +90,12 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
 // the roots), stopping all of them where one reached the fewest parts possible: the fewest-part
 // partition found (empty if none), ties to the earliest. `stream` keeps different searches' random
 // sequences apart (0: the whole model's first search). Adds the cuts made to result.cuts and sets
-// result.threads; throws Cancelled when options.progress asks to stop.
+// result.threads; throws Cancelled when options.progress asks to stop. `found_when`, if given, is
+// set to when the returned partition was found.
 std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
                                       const SearchSettings& settings, int budget, std::uint32_t stream,
-                                      const ProgressCallback& progress, PartitionResult& result);
+                                      const ProgressCallback& progress, PartitionResult& result,
+                                      std::chrono::steady_clock::time_point* found_when = nullptr);
 
 // Pieces of the cut tree, other than the input's own components, that `leaves` split into at least
 // three parts: each with its leaf count, fewest first (ties: larger volume first).
@@ -100,10 +104,12 @@ std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& le
 // Searches each of split_pieces again, alone, sharing `budget` cuts (the whole model's search
 // spread its cuts over every piece at once): a piece that a new search splits into fewer parts has
 // its leaves replaced, and the pieces are visited again while that helps and cuts remain. Each
-// search takes the next `stream` (and moves it on).
+// search takes the next `stream` (and moves it on). `improved_when`, if given, is set to when the
+// last replacement's partition was found (left alone when nothing is replaced).
 std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const PartitionOptions& options,
                                          const SearchSettings& settings, int budget, std::uint32_t& stream,
-                                         PartitionResult& result);
+                                         PartitionResult& result,
+                                         std::chrono::steady_clock::time_point* improved_when = nullptr);
 
 // §4.5: replaces sibling leaves by their parent where the parent prints from one of their
 // directions, and moves extracted pieces' cut planes back by `retraction` where every resulting

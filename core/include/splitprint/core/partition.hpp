@@ -79,6 +79,9 @@ struct PartitionResult {
   int cuts = 0;                      // plane cuts the search performed (both searches under RidgeRule::prefer)
   int parts_before_post_processing = 0;
   double seconds = 0.0;
+  // When the search found the partition it kept (before post-processing), in seconds from the start;
+  // the rest of the budget found nothing better.
+  double best_found_seconds = 0.0;
   int threads = 1;
   bool ridges_judged = false;        // false under the paper's rule, RidgeRule::ignore, or prefer's second search
   int ridge_fallback_cuts = 0;       // of `cuts`, those of prefer's second search (faces and vertices only)
