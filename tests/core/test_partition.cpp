@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 
 namespace splitprint::core::partition {
 namespace {
@@ -117,14 +118,20 @@ TEST(GrowPrintableRegion, StopsAtTheUnsupportedApexOfADownwardTip) {
   EXPECT_NEAR(cone.point(*g.limiting_vertex).norm(), 0.0, 1e-9);
 }
 
-TEST(ExtractBase, TheStemOfAMushroomComesOffAtTheCap) {
-  const Mesh t = extruded_bitmap({"###", " # "}, 10, 10);
+// Base extraction at θcrit 150° from the bottom region through `point` (on z = 0), as the search runs
+// it; nullopt when there is no such candidate base or nothing to extract.
+std::optional<CutProposal> extract_from_bottom(const Mesh& mesh, const Vec3& point) {
   Rng rng(1);
   const ProcedureContext ctx = context(150, 30);
-  const auto bases = candidate_bases(t, ctx, rng);
-  const PlanarRegion* stem = region_at(bases, {0, 0, -1}, {15, 5, 0});
-  ASSERT_NE(stem, nullptr);
-  const auto cut = extract_base(t, *stem, ctx);
+  const auto bases = candidate_bases(mesh, ctx, rng);
+  const PlanarRegion* base = region_at(bases, {0, 0, -1}, point);
+  if (base == nullptr) return std::nullopt;
+  return extract_base(mesh, *base, ctx);
+}
+
+TEST(ExtractBase, TheStemOfAMushroomComesOffAtTheCap) {
+  const Mesh t = extruded_bitmap({"###", " # "}, 10, 10);
+  const auto cut = extract_from_bottom(t, {15, 5, 0});
   ASSERT_TRUE(cut.has_value());
   ASSERT_TRUE(cut->build_direction.has_value());
   EXPECT_NEAR((*cut->build_direction - Vec3(0, 0, 1)).norm(), 0.0, 1e-12);
@@ -138,12 +145,7 @@ TEST(ExtractBase, TheStemOfAMushroomComesOffAtTheCap) {
 TEST(ExtractBase, AnArchLegComesOffBelowTheBridge) {
   // From one foot of an arch the printable part is that leg: the bridge's underside overhangs.
   const Mesh arch = extruded_bitmap({"###", "# #"}, 10, 10);
-  Rng rng(1);
-  const ProcedureContext ctx = context(150, 30);
-  const auto bases = candidate_bases(arch, ctx, rng);
-  const PlanarRegion* left_foot = region_at(bases, {0, 0, -1}, {5, 5, 0});
-  ASSERT_NE(left_foot, nullptr);
-  const auto cut = extract_base(arch, *left_foot, ctx);
+  const auto cut = extract_from_bottom(arch, {5, 5, 0});  // the left foot
   ASSERT_TRUE(cut.has_value());
   // At least the leg below the bridge; the bridge's underside limits it.
   EXPECT_GE(cut->extracted_volume, 1000.0 - 1.0);
@@ -154,12 +156,7 @@ TEST(ExtractBase, TheUprightOfAnLComesOffBelowItsArm) {
   // An L standing on its upright with the arm reaching out at the top: from the foot, the arm's
   // underside overhangs, so the part extracted is the upright below it.
   const Mesh ell = extruded_bitmap({"###", "#  ", "#  "}, 10, 10);
-  Rng rng(1);
-  const ProcedureContext ctx = context(150, 30);
-  const auto bases = candidate_bases(ell, ctx, rng);
-  const PlanarRegion* foot = region_at(bases, {0, 0, -1}, {5, 5, 0});
-  ASSERT_NE(foot, nullptr);
-  const auto cut = extract_base(ell, *foot, ctx);
+  const auto cut = extract_from_bottom(ell, {5, 5, 0});  // the foot
   ASSERT_TRUE(cut.has_value());
   ASSERT_TRUE(cut->build_direction.has_value());
   EXPECT_NEAR((*cut->build_direction - Vec3(0, 0, 1)).norm(), 0.0, 1e-12);
@@ -188,12 +185,19 @@ void expect_valid_partition(const Mesh& input, const PartitionResult& result, do
   EXPECT_NEAR(total, signed_volume(input), 1e-6 * signed_volume(input));
 }
 
+// partition_mesh at `theta` within `budget` cuts (0: the default), its result checked as above.
+PartitionResult checked_partition(const Mesh& input, double theta, int budget) {
+  PartitionOptions options;
+  options.theta_crit_deg = theta;
+  options.cut_budget = budget;
+  PartitionResult result = partition_mesh(input, options);
+  expect_valid_partition(input, result, theta, options.bed);
+  return result;
+}
+
 TEST(Partition, APrintableBoxStaysWhole) {
   const Mesh cube = box(20, 30, 40);
-  PartitionOptions options;
-  options.theta_crit_deg = 135;
-  const PartitionResult result = partition_mesh(cube, options);
-  expect_valid_partition(cube, result, 135, options.bed);
+  const PartitionResult result = checked_partition(cube, 135, 0);
   EXPECT_EQ(result.parts.size(), 1u);
   EXPECT_EQ(result.cuts, 0);
 }
@@ -214,11 +218,7 @@ TEST(Partition, AnLPrintsWholeLyingOnItsSide) {
   // Standing, the arm overhangs; lying on its side the profile is on the bed and every wall is
   // vertical: one part, built along the extrusion axis.
   const Mesh ell = extruded_bitmap({"###", "#  ", "#  "}, 10, 10);
-  PartitionOptions options;
-  options.theta_crit_deg = 150;
-  options.cut_budget = 100;
-  const PartitionResult result = partition_mesh(ell, options);
-  expect_valid_partition(ell, result, 150, options.bed);
+  const PartitionResult result = checked_partition(ell, 150, 100);
   ASSERT_EQ(result.parts.size(), 1u);
   EXPECT_NEAR(std::abs(result.parts[0].build_direction.y()), 1.0, 1e-9);
   EXPECT_EQ(result.cuts, 0);
@@ -234,13 +234,9 @@ TEST(Partition, ASpoolIsCutThroughItsAxle) {
     }
   }
   const Mesh spool = test::voxel_solid(cells, 10);
-  PartitionOptions options;
-  options.theta_crit_deg = 150;
-  options.cut_budget = 200;
-  const PartitionResult result = partition_mesh(spool, options);
-  expect_valid_partition(spool, result, 150, options.bed);
+  const PartitionResult result = checked_partition(spool, 150, 200);
   ASSERT_EQ(result.parts.size(), 2u);
-  EXPECT_LT(result.cuts, options.cut_budget);  // two parts is the fewest possible: the search stops
+  EXPECT_LT(result.cuts, 200);  // two parts is the fewest possible: the search stops
   for (const auto& part : result.parts) {
     EXPECT_GT(part.volume, 9000.0 - 1.0);  // a disc and some of the axle
     EXPECT_LT(part.volume, 10000.0 + 1.0);
@@ -266,11 +262,7 @@ TEST(Partition, IsDeterministicForASeedAndThreadCount) {
 
 TEST(Partition, CutsAPartTooLargeForTheBed) {
   const Mesh bar = box(400, 20, 20);  // longer than the build volume's diagonal (387 mm)
-  PartitionOptions options;
-  options.theta_crit_deg = 150;
-  options.cut_budget = 200;
-  const PartitionResult result = partition_mesh(bar, options);
-  expect_valid_partition(bar, result, 150, options.bed);
+  const PartitionResult result = checked_partition(bar, 150, 200);
   EXPECT_GE(result.parts.size(), 2u);
 }
 
