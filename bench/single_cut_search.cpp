@@ -55,13 +55,6 @@ Judged judge(const Mesh& model, const Plane& plane, double theta, const Orientat
   }
   j.violation = 0.0;
   j.pieces_above = static_cast<int>(cut.above.size());
-  const Plane under_above = plane, under_below{-plane.normal, -plane.offset};
-  for (const Mesh& piece : cut.above) {
-    j.above_on_cut = j.above_on_cut && splitprint::core::check_printable(piece, under_above, theta, options.tolerance).printable;
-  }
-  for (const Mesh& piece : cut.below) {
-    j.below_on_cut = j.below_on_cut && splitprint::core::check_printable(piece, under_below, theta, options.tolerance).printable;
-  }
   for (const auto* side : {&cut.above, &cut.below}) {
     for (const Mesh& piece : *side) {
       ++j.pieces;
@@ -74,6 +67,14 @@ Judged judge(const Mesh& model, const Plane& plane, double theta, const Orientat
     }
   }
   if (j.pieces > 2) j.violation += kTooManyPieces;
+  if (j.printable == j.pieces) {  // only then does sharing a base matter (and the climb never asks)
+    const Plane under_above = plane, under_below{-plane.normal, -plane.offset};
+    auto on = [&](const Mesh& piece, const Plane& bed) {
+      return splitprint::core::check_printable(piece, bed, theta, options.tolerance).printable;
+    };
+    for (const Mesh& piece : cut.above) j.above_on_cut = j.above_on_cut && on(piece, under_above);
+    for (const Mesh& piece : cut.below) j.below_on_cut = j.below_on_cut && on(piece, under_below);
+  }
   return j;
 }
 
