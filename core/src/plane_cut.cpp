@@ -51,7 +51,8 @@ CutWorkspace& workspace() {
   return w;
 }
 
-void split_surface(const Mesh& mesh, const Plane& plane, bool keep_pieces, SplitSurface& out) {
+// tolerance < 0: kOnPlaneTolerance of the mesh's bounding-box diagonal.
+void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool keep_pieces, SplitSurface& out) {
   const std::size_t n_vertices = mesh.n_vertices();
   out.points.assign(mesh.points(), mesh.points() + n_vertices);
   out.above.clear();
@@ -69,7 +70,7 @@ void split_surface(const Mesh& mesh, const Plane& plane, bool keep_pieces, Split
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  const double tolerance = kOnPlaneTolerance * (hi - lo).norm();
+  if (tolerance < 0.0) tolerance = kOnPlaneTolerance * (hi - lo).norm();
   auto& side = out.side;
   side.resize(n_vertices);
   for (std::size_t v = 0; v < n_vertices; ++v) {
@@ -185,10 +186,12 @@ double area_in_plane(const std::vector<Vec3>& points, const std::vector<Triangle
 
 }  // namespace
 
-CutResult plane_cut(const Mesh& mesh, const Plane& plane) {
+CutResult plane_cut(const Mesh& mesh, const Plane& plane) { return plane_cut(mesh, plane, -1.0); }
+
+CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance) {
   CutWorkspace& work = workspace();
   SplitSurface& split = work.split;
-  split_surface(mesh, plane, /*keep_pieces=*/true, split);
+  split_surface(mesh, plane, on_plane_tolerance, /*keep_pieces=*/true, split);
   const std::vector<Triangle> cap =
       detail::triangulate_section(split.points, detail::chain_loops(split.section), plane);
   // The cap faces down (outward) for the part above, up for the part below.
@@ -205,7 +208,7 @@ CutResult plane_cut(const Mesh& mesh, const Plane& plane) {
 
 std::vector<std::vector<Vec3>> section_loops(const Mesh& mesh, const Plane& plane) {
   SplitSurface& split = workspace().split;
-  split_surface(mesh, plane, /*keep_pieces=*/false, split);
+  split_surface(mesh, plane, -1.0, /*keep_pieces=*/false, split);
   std::vector<std::vector<Vec3>> loops;
   for (const auto& ids : detail::chain_loops(split.section)) {
     auto& loop = loops.emplace_back();

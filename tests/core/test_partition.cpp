@@ -2,8 +2,10 @@
 
 #include "../../core/src/partition/procedures.hpp"
 #include "../../core/src/partition/search.hpp"
+#include "../../core/src/partition/union_cut.hpp"
 #include "../../core/src/resting_regions.hpp"
 #include "shapes.hpp"
+#include "test_plane_cut_checks.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/first_layer.hpp>
@@ -162,6 +164,78 @@ TEST(ExtractBase, TheUprightOfAnLComesOffBelowItsArm) {
   EXPECT_NEAR((*cut->build_direction - Vec3(0, 0, 1)).norm(), 0.0, 1e-12);
   EXPECT_GE(cut->extracted_volume, 2000.0 - 1.0);  // the whole upright under the arm
   EXPECT_LT(cut->extracted_volume, 4000.0);         // and not the arm's overhanging cells
+}
+
+TEST(ExtractBase, TheSubPartsOfEveryRotationAreUnited) {
+  // A stem with arms reaching out at the top, the right one's underside lower (z = 20) than the
+  // left one's (z = 30). From the foot, growth stops at the right underside; the plane tilted
+  // towards it stops at the left underside, below z = 20 on the right. Each sub-part holds some of
+  // the stem the other does not, and the union of all rotations' sub-parts holds more than any.
+  const Mesh stem = extruded_bitmap({"#####", "#####", " ####", " ### ", " ### "}, 10, 10);
+  const auto cut = extract_from_bottom(stem, {25, 5, 0});
+  ASSERT_TRUE(cut.has_value());
+  ASSERT_FALSE(cut->union_with.empty());
+  std::vector<Plane> planes{cut->plane};
+  planes.insert(planes.end(), cut->union_with.begin(), cut->union_with.end());
+  const auto united = union_cut(stem, planes, cut->extracted_side, cut->anchor, 30.0);
+  const auto largest = union_cut(stem, std::span(&cut->plane, 1), cut->extracted_side, cut->anchor, 30.0);
+  ASSERT_TRUE(united && largest);
+  test::expect_closed_part(united->extracted);
+  EXPECT_GT(signed_volume(united->extracted), signed_volume(largest->extracted) + 1.0);
+  EXPECT_LT(signed_volume(united->extracted), 9000.0);  // the stem below the left underside at most
+  EXPECT_TRUE(check_printable(united->extracted, Plane{Vec3::UnitZ(), 0.0}, 150.0).printable);
+}
+
+// A union cut's pieces: closed 2-manifolds, the union first, with the volumes expected.
+void expect_union(const std::optional<UnionCut>& cut, double extracted_volume, const std::vector<double>& rest_volumes) {
+  ASSERT_TRUE(cut.has_value());
+  test::expect_closed_part(cut->extracted);
+  EXPECT_NEAR(signed_volume(cut->extracted), extracted_volume, 1e-9 * extracted_volume);
+  ASSERT_EQ(cut->rest.size(), rest_volumes.size());
+  for (std::size_t i = 0; i < rest_volumes.size(); ++i) {
+    test::expect_closed_part(cut->rest[i]);
+    EXPECT_NEAR(signed_volume(cut->rest[i]), rest_volumes[i], 1e-9 * rest_volumes[i]);
+  }
+}
+
+TEST(UnionCut, TwoPlanesTakeAnLOutOfABox) {
+  // Below z = 5 or left of x = 10: the box less its upper right block, glued back along z = 5 for
+  // x < 10, where both planes' sub-parts meet. The block is the rest.
+  const Mesh block = box(30, 10, 10);
+  const std::vector<Plane> planes{Plane{Vec3::UnitZ(), 5.0}, Plane{Vec3::UnitX(), 10.0}};
+  const auto cut = union_cut(block, planes, -1, {5, 5, 0}, 30.0);
+  expect_union(cut, 2000.0, {1000.0});
+  // No face of the union lies inside the box: the caps the two cells shared are gone.
+  for (auto f : cut->extracted.faces()) {
+    Vec3 c = Vec3::Zero();
+    for (auto v : cut->extracted.fv_range(f)) c += cut->extracted.point(v) / 3.0;
+    const bool on_box = c.x() < 1e-9 || c.y() < 1e-9 || c.z() < 1e-9 || c.y() > 10 - 1e-9 || c.x() > 30 - 1e-9;
+    const bool on_step = std::abs(c.x() - 10) < 1e-9 || std::abs(c.z() - 5) < 1e-9 || std::abs(c.z() - 10) < 1e-9;
+    EXPECT_TRUE(on_box || on_step) << c.transpose();
+    if (std::abs(c.z() - 5) < 1e-9) {
+      EXPECT_GT(c.x(), 10.0);  // the step's tread, not the cap under the upright
+    }
+  }
+  EXPECT_TRUE(check_printable(cut->extracted, Plane{Vec3::UnitZ(), 0.0}, 150.0).printable);
+}
+
+TEST(UnionCut, EachSubPartIsTheComponentHoldingTheAnchor) {
+  // An arch on its two feet, from the left foot: below z = 5 that is the left foot alone (the right
+  // foot is another component), left of x = 5 a strip up through the bridge. The rest, the right
+  // leg with the bridge and the left leg's inner upper half, is one piece.
+  const Mesh arch = extruded_bitmap({"###", "# #"}, 10, 10);
+  const std::vector<Plane> planes{Plane{Vec3::UnitZ(), 5.0}, Plane{Vec3::UnitX(), 5.0}};
+  expect_union(union_cut(arch, planes, -1, {5, 5, 0}, 30.0), 500.0 + 1000.0 - 250.0, {3750.0});
+  // Above the planes instead (side +1), from the bridge's top right corner: the bridge and legs
+  // right of x = 5 and everything above z = 5; the rest is the left foot's outer lower quarter.
+  expect_union(union_cut(arch, planes, +1, {30, 5, 20}, 30.0), 5000.0 - 250.0, {250.0});
+}
+
+TEST(UnionCut, NothingWhenNoSubPartIsLeft) {
+  // Both planes leave the whole block on their normal side: below them there is nothing to take.
+  const Mesh block = box(30, 10, 10);
+  const std::vector<Plane> planes{Plane{Vec3::UnitZ(), -1.0}, Plane{Vec3::UnitX(), -2.0}};
+  EXPECT_FALSE(union_cut(block, planes, -1, {5, 5, 0}, 30.0).has_value());
 }
 
 // Every part of a result: closed (volume positive), in print pose (on z = 0, build direction +z),

@@ -1,8 +1,11 @@
-// §4.1 Algorithm 1: from a planar base, the largest printable sub-part a planar cut can isolate, by
-// growing the printable region and rotating the cut plane towards the limiting vertex.
+// §4.1 Algorithm 1: from a planar base, the largest printable sub-part planar cuts can isolate, by
+// growing the printable region and rotating the cut plane towards the limiting vertex; the result is
+// the union of the sub-parts of every rotation.
 
 #include "procedures.hpp"
+#include "union_cut.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -13,6 +16,7 @@ namespace {
 
 constexpr double kInitialRotationDeg = 15.0;
 constexpr double kFinalRotationDeg = 0.1;
+constexpr double kUnionMinAngleDeg = 1.0;
 
 double radians(double deg) { return deg * std::numbers::pi / 180.0; }
 
@@ -73,6 +77,71 @@ Vec3 base_centroid(const Mesh& part, const PlanarRegion& base) {
   return area > 0.0 ? Vec3(sum / area) : Vec3(part.point(*part.cfv_iter(base.faces.front())));
 }
 
+// Whether the sub-part below `plane` may reach beyond the union below `taken`: some edge of the
+// surface passes below it and above all of them (connectivity aside; the cut decides). Vertices
+// alone would miss a wedge between two planes that holds none.
+bool may_add(const Mesh& part, const Plane& plane, std::span<const Plane> taken, double margin) {
+  for (auto e : part.edges()) {
+    const Vec3& a = part.point(part.from_vertex_handle(part.halfedge_handle(e, 0)));
+    const Vec3& b = part.point(part.to_vertex_handle(part.halfedge_handle(e, 0)));
+    // The interval of t in [0, 1] where a + t·(b − a) is at least `margin` on the wanted side of
+    // each plane (side -1 for `plane`, +1 for the taken ones).
+    double t0 = 0.0, t1 = 1.0;
+    auto clip = [&](const Plane& p, double side) {
+      const double da = side * p.signed_distance(a) - margin;
+      const double db = side * p.signed_distance(b) - margin;
+      if (da < 0.0 && db < 0.0) {
+        t1 = -1.0;
+      } else if (da < 0.0) {
+        t0 = std::max(t0, da / (da - db));
+      } else if (db < 0.0) {
+        t1 = std::min(t1, da / (da - db));
+      }
+    };
+    clip(plane, -1.0);
+    for (const Plane& t : taken) clip(t, 1.0);
+    if (t1 > t0) return true;
+  }
+  return false;
+}
+
+bool prints_from(const Mesh& mesh, const Vec3& direction, const ProcedureContext& ctx) {
+  return check_printable(mesh, bed_plane(mesh, direction), ctx.theta_crit_deg, ctx.tolerance).printable;
+}
+
+// The union of the rotations' sub-parts (§4.1), built plane by plane from the largest one's: a
+// plane joins when its sub-part reaches beyond the union so far, it differs from the planes taken
+// by kUnionMinAngleDeg (the last rotations move the plane by fractions of a degree, adding slivers),
+// the cut with it works out (planes crossing the surface close together can leave needles) and the
+// union still prints from the base (each sub-part is judged by the growth, which counts the faces
+// it crosses whole). Sets the proposal's union_with and, when there is one, its pieces.
+void unite_sub_parts(const Mesh& part, CutProposal& largest, const std::vector<Plane>& planes,
+                     const ProcedureContext& ctx) {
+  const double cos_min = std::cos(radians(kUnionMinAngleDeg));
+  const double margin = 1e-6 * ctx.model_size;
+  const double length_scale = needle_length_scale(ctx);
+  std::vector<Plane> taken{largest.plane};
+  std::optional<CellComplex> complex;
+  for (const Plane& plane : planes) {
+    const bool apart = std::all_of(taken.begin(), taken.end(),
+                                   [&](const Plane& t) { return plane.normal.dot(t.normal) < cos_min; });
+    if (!apart || !may_add(part, plane, taken, margin)) continue;
+    if (!complex) complex = CellComplex(part).cut(largest.plane);
+    if (!complex) return;
+    std::optional<CellComplex> next = complex->cut(plane);
+    if (!next) continue;
+    const auto united = next->unite(largest.extracted_side, largest.anchor, length_scale, /*with_rest=*/false);
+    if (!united || !prints_from(united->extracted, *largest.build_direction, ctx)) continue;
+    complex = std::move(next);
+    taken.push_back(plane);
+  }
+  if (taken.size() == 1) return;
+  auto united = complex->unite(largest.extracted_side, largest.anchor, length_scale, /*with_rest=*/true);
+  if (!united || united->rest.empty()) return;
+  largest.union_with.assign(taken.begin() + 1, taken.end());
+  largest.united = std::make_shared<const UnionCut>(std::move(*united));
+}
+
 }  // namespace
 
 std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& base, const ProcedureContext& ctx) {
@@ -85,7 +154,9 @@ std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& ba
   const double clearance = 1e-4 * ctx.model_size;
   const Vec3 anchor = base_centroid(part, base);
 
+  // Every rotation's sub-part prints from the base; the largest one's plane leads the union.
   std::optional<CutProposal> best;
+  std::vector<Plane> planes;
   const FaceGraph graph(part);
   Vec3 sweep = d;
   for (double gamma = kInitialRotationDeg; gamma >= kFinalRotationDeg && sweep.dot(d) >= cos_limit;
@@ -93,13 +164,13 @@ std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& ba
     const Growth growth = grow_printable_region(graph, base.faces, d, bed, sweep, ctx);
     if (growth.exhausted) {
       // Everything connected to the base prints from it: a plane above the part keeps it whole.
-      CutProposal whole{Plane::from_normal_offset(sweep, growth.stop_height + clearance), -1, anchor, d,
+      CutProposal whole{Plane::from_normal_offset(sweep, growth.stop_height + clearance), {}, {}, -1, anchor, d,
                         growth.volume};
       return whole;
     }
-    if (growth.volume > 0.0 && (!best || growth.volume > best->extracted_volume)) {
-      best = CutProposal{Plane::from_normal_offset(sweep, growth.stop_height - clearance), -1, anchor, d,
-                         growth.volume};
+    if (growth.volume > 0.0) {
+      planes.push_back(Plane::from_normal_offset(sweep, growth.stop_height - clearance));
+      if (!best || growth.volume > best->extracted_volume) best = CutProposal{planes.back(), {}, {}, -1, anchor, d, growth.volume};
     }
     const Vec3 v = part.point(*growth.limiting_vertex);
     const Vec3 c = section_centre(part, *growth.limiting_face, sweep, sweep.dot(v));
@@ -112,6 +183,7 @@ std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& ba
     const double g = radians(gamma);
     sweep = (std::cos(g) * sweep + std::sin(g) * towards).normalized();
   }
+  if (best) unite_sub_parts(part, *best, planes, ctx);
   return best;
 }
 

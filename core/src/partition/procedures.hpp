@@ -8,7 +8,9 @@
 #include <splitprint/core/plane.hpp>
 #include <splitprint/core/printability.hpp>
 
+#include <algorithm>
 #include <array>
+#include <memory>
 #include <optional>
 #include <random>
 #include <span>
@@ -26,8 +28,14 @@ struct Piece {
 
 // A proposed cut. The extracted sub-part is the connected component, on side `extracted_side` of
 // `plane`, that contains `anchor` (the base, tip or junction it was grown from).
+struct UnionCut;
+
+// Base extraction's proposals may name further planes (§4.1's union): the sub-part is then the
+// union, over all of them, of the component on `extracted_side` of each plane that holds the anchor.
 struct CutProposal {
-  Plane plane;
+  Plane plane;                          // the plane of the largest sub-part
+  std::vector<Plane> union_with;        // the other planes of a union, if any
+  std::shared_ptr<const UnionCut> united;  // that union's pieces, when the proposal comes with them
   int extracted_side = +1;              // +1: above the plane (normal side), -1: below
   Vec3 anchor = Vec3::Zero();
   std::optional<Vec3> build_direction;  // printable direction of the extracted sub-part, if known
@@ -39,6 +47,35 @@ struct ProcedureContext {
   PrintabilityTolerance tolerance{};
   double model_size = 1.0;  // longest side of the whole model, for relative tolerances
 };
+
+inline double point_triangle_distance_squared(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 n = (b - a).cross(c - a);
+  const double n2 = n.squaredNorm();
+  if (n2 > 0.0) {
+    const Vec3 q = p - n * (n.dot(p - a) / n2);
+    const bool inside = (b - a).cross(q - a).dot(n) >= 0.0 && (c - b).cross(q - b).dot(n) >= 0.0 &&
+                        (a - c).cross(q - c).dot(n) >= 0.0;
+    if (inside) return (p - q).squaredNorm();
+  }
+  auto segment = [&](const Vec3& u, const Vec3& v) {
+    const Vec3 e = v - u;
+    const double e2 = e.squaredNorm();
+    const double t = e2 > 0.0 ? std::clamp((p - u).dot(e) / e2, 0.0, 1.0) : 0.0;
+    return (p - (u + t * e)).squaredNorm();
+  };
+  return std::min({segment(a, b), segment(b, c), segment(c, a)});
+}
+
+inline double distance_to_box(const Vec3& p, const BoundingBox& box) {
+  return (p - p.cwiseMax(box.min).cwiseMin(box.max)).norm();
+}
+
+// A plane passing just outside the cut's snapping distance of a vertex leaves needle triangles at
+// the section. Parts must have none (verify-partition calls a face degenerate below a doubled area
+// of 1e-12·L²; this keeps a margin for float32 output), so such a cut counts as failed.
+bool has_needle_at(std::span<const Mesh> pieces, const Plane& plane, double length_scale);
+// The length the needle test is relative to: the whole model's, as verify-partition judges parts.
+double needle_length_scale(const ProcedureContext& ctx);
 
 // A planar region of a part: faces with equal normals connected by edges.
 struct PlanarRegion {
@@ -98,7 +135,8 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
                              const ProcedureContext& ctx);
 
 // §4.1 Algorithm 1: the largest printable sub-part above `base`, with plane rotations towards the
-// limiting vertex (15° halving to 0.1°). The build direction of the result is -base.normal.
+// limiting vertex (15° halving to 0.1°): the union of every rotation's sub-part (the plane of the
+// largest, union_with the others). The build direction of the result is -base.normal.
 std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& base, const ProcedureContext& ctx);
 
 // §4.2: tips found by multi-scale template matching on a voxel grid of the part.

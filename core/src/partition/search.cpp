@@ -3,6 +3,7 @@
 #include "search.hpp"
 
 #include "resting_regions.hpp"
+#include "union_cut.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/first_layer.hpp>
@@ -51,54 +52,76 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   return std::nullopt;
 }
 
-// A plane passing just outside the cut's snapping distance of a vertex leaves needle triangles at
-// the section. Parts must have none (verify-partition calls a face degenerate below a doubled area
-// of 1e-12·L²; this keeps a margin for float32 output), so such a cut counts as failed.
-constexpr double kNeedleArea2 = 1e-10;
-constexpr double kNearPlane = 1e-5;
-
-// The length the needle test is relative to: the whole model's, as verify-partition judges parts.
-double needle_length_scale(const SearchSettings& settings) {
-  return settings.ctx.tolerance.length_scale > 0.0 ? settings.ctx.tolerance.length_scale : settings.ctx.model_size;
+bool cut_has_needle(const CutResult& result, const Plane& plane, double length_scale) {
+  return has_needle_at(result.above, plane, length_scale) || has_needle_at(result.below, plane, length_scale);
 }
 
-bool has_needle_at(const CutResult& result, const Plane& plane, double length_scale) {
-  const double needle = kNeedleArea2 * length_scale * length_scale;
-  const double near = kNearPlane * length_scale;
-  for (const auto* side : {&result.above, &result.below}) {
-    for (const Mesh& piece : *side) {
-      for (auto f : piece.faces()) {
-        auto fv = piece.cfv_iter(f);
-        const Vec3& a = piece.point(*fv);
-        const Vec3& b = piece.point(*++fv);
-        const Vec3& c = piece.point(*++fv);
-        const bool touches = std::abs(plane.signed_distance(a)) <= near || std::abs(plane.signed_distance(b)) <= near ||
-                             std::abs(plane.signed_distance(c)) <= near;
-        if (touches && (b - a).cross(c - a).norm() <= needle) return true;
-      }
-    }
-  }
-  return false;
-}
+// The pieces a proposal's cut makes, the extracted sub-part at index `extracted`; a single piece
+// when the cut missed. Empty when the cut failed.
+struct ProposalPieces {
+  std::vector<Mesh> meshes;
+  std::size_t extracted = 0;
+};
 
-double distance_to_box(const Vec3& p, const BoundingBox& box) {
-  return (p - p.cwiseMax(box.min).cwiseMin(box.max)).norm();
-}
-
-// The pieces a proposal's cut makes of `parent`, judged; empty when the cut failed or changed nothing.
-std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposal, int cut_id,
-                               const SearchSettings& settings) {
+ProposalPieces single_plane_pieces(const Mesh& mesh, const CutProposal& proposal, double length_scale) {
   CutResult result;
   try {
-    result = plane_cut(parent->mesh, proposal.plane);
+    result = plane_cut(mesh, proposal.plane);
   } catch (const InvalidMesh&) {
     return {};  // a degenerate section; the search simply tries something else
   }
-  const double length_scale = needle_length_scale(settings);
-  if (has_needle_at(result, proposal.plane, length_scale)) return {};
+  if (cut_has_needle(result, proposal.plane, length_scale)) return {};
   std::vector<Mesh>& extracted_side = proposal.extracted_side > 0 ? result.above : result.below;
   std::vector<Mesh>& other_side = proposal.extracted_side > 0 ? result.below : result.above;
-  const std::size_t count = result.above.size() + result.below.size();
+  // The extracted sub-part: the component on its side nearest the anchor.
+  ProposalPieces pieces;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < extracted_side.size(); ++i) {
+    const double dist = distance_to_box(proposal.anchor, bounding_box(extracted_side[i]));
+    if (dist < nearest) {
+      nearest = dist;
+      pieces.extracted = i;
+    }
+  }
+  for (Mesh& m : extracted_side) pieces.meshes.push_back(std::move(m));
+  for (Mesh& m : other_side) pieces.meshes.push_back(std::move(m));
+  return pieces;
+}
+
+// A union extraction's pieces: those the proposal comes with, or else (a T-junction's, a
+// retraction's) the union cut's when it works out and the union prints from the proposal's
+// direction, if it names one; else empty.
+ProposalPieces union_pieces(const Mesh& mesh, const CutProposal& proposal, const SearchSettings& settings) {
+  ProposalPieces pieces;
+  if (proposal.united) {
+    // Base extraction judged these pieces already.
+    pieces.meshes.push_back(proposal.united->extracted);
+    pieces.meshes.insert(pieces.meshes.end(), proposal.united->rest.begin(), proposal.united->rest.end());
+    return pieces;
+  }
+  std::vector<Plane> planes{proposal.plane};
+  planes.insert(planes.end(), proposal.union_with.begin(), proposal.union_with.end());
+  std::optional<UnionCut> cut =
+      union_cut(mesh, planes, proposal.extracted_side, proposal.anchor, needle_length_scale(settings.ctx));
+  if (!cut || cut->rest.empty()) return {};
+  pieces.meshes.push_back(std::move(cut->extracted));
+  for (Mesh& m : cut->rest) pieces.meshes.push_back(std::move(m));
+  if (proposal.build_direction && !printable_from(pieces.meshes.front(), *proposal.build_direction, settings)) return {};
+  return pieces;
+}
+
+// The pieces a proposal's cut makes of `parent`, judged; empty when the cut failed or changed nothing.
+// A union that does not work out falls back to the plane of its largest sub-part.
+std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposal, int cut_id,
+                               const SearchSettings& settings) {
+  ProposalPieces cut;
+  bool united = false;
+  if (!proposal.union_with.empty()) {
+    cut = union_pieces(parent->mesh, proposal, settings);
+    united = !cut.meshes.empty();
+  }
+  if (!united) cut = single_plane_pieces(parent->mesh, proposal, needle_length_scale(settings.ctx));
+  const std::size_t count = cut.meshes.size();
   if (count <= 1) {
     // The plane missed: the proposal says the whole piece prints from its direction.
     if (count == 0 || !proposal.build_direction) return {};
@@ -108,18 +131,10 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     node->build_direction = hint;
     return {node};
   }
-  // The extracted sub-part: the component on its side nearest the anchor.
-  std::size_t chosen = extracted_side.size();
-  double nearest = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < extracted_side.size(); ++i) {
-    const double dist = distance_to_box(proposal.anchor, bounding_box(extracted_side[i]));
-    if (dist < nearest) {
-      nearest = dist;
-      chosen = i;
-    }
-  }
   std::vector<NodePtr> pieces;
-  auto add = [&](Mesh mesh, bool extracted) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const bool extracted = i == cut.extracted;
+    Mesh& mesh = cut.meshes[i];
     auto node = std::make_shared<Node>();
     std::vector<Vec3> hints;
     if (extracted && proposal.build_direction) hints.push_back(*proposal.build_direction);
@@ -131,13 +146,12 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     node->mesh = std::move(mesh);
     node->parent = parent;
     node->cut = proposal.plane;
+    if (united) node->cut_union_with = proposal.union_with;
     node->cut_id = cut_id;
     node->extracted_side = extracted ? proposal.extracted_side : 0;
     node->sibling_count = static_cast<int>(count);
     pieces.push_back(std::move(node));
-  };
-  for (std::size_t i = 0; i < extracted_side.size(); ++i) add(std::move(extracted_side[i]), i == chosen);
-  for (auto& m : other_side) add(std::move(m), false);
+  }
   return pieces;
 }
 
@@ -386,6 +400,10 @@ bool retract_once(std::vector<NodePtr>& leaves, const SearchSettings& settings, 
     CutProposal moved;
     moved.plane = piece.cut;
     moved.plane.offset += piece.extracted_side * retraction;
+    for (Plane plane : piece.cut_union_with) {
+      plane.offset += piece.extracted_side * retraction;
+      moved.union_with.push_back(plane);
+    }
     moved.extracted_side = piece.extracted_side;
     moved.build_direction = piece.build_direction;
     const BoundingBox box = bounding_box(piece.mesh);
@@ -451,7 +469,7 @@ std::vector<NodePtr> cut_for_first_layer(const NodePtr& leaf, const SearchSettin
   double lowest = std::numeric_limits<double>::infinity();
   for (auto v : leaf->mesh.vertices()) lowest = std::min(lowest, d.dot(leaf->mesh.point(v)));
   const double step = std::max(rule.step, height / kFirstLayerHeightSteps);
-  const double length_scale = needle_length_scale(settings);
+  const double length_scale = needle_length_scale(settings.ctx);
   int tried = 0;
   for (double z = rule.probe_height + rule.max_trim; z < 0.5 * height && tried < kFirstLayerCutsTried; z += step) {
     if (!thick_section(posed, z, rule.min_thickness)) continue;
@@ -464,7 +482,7 @@ std::vector<NodePtr> cut_for_first_layer(const NodePtr& leaf, const SearchSettin
     } catch (const InvalidMesh&) {
       continue;
     }
-    if (result.below.empty() || has_needle_at(result, plane, length_scale)) continue;
+    if (result.below.empty() || cut_has_needle(result, plane, length_scale)) continue;
     std::vector<NodePtr> pieces;
     auto add = [&](Mesh mesh, const Vec3& hint) {
       const std::optional<Vec3> direction = first_layer_direction(mesh, std::span(&hint, 1), settings, rule);

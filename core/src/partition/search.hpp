@@ -24,6 +24,7 @@ struct Node {
   double volume = 0.0;
   NodePtr parent;                       // the piece this was cut from (null for the input's pieces)
   Plane cut;                            // the plane that cut `parent`
+  std::vector<Plane> cut_union_with;    // and the further planes of a union extraction (§4.1)
   int cut_id = -1;                      // which cut of `parent` made it (siblings share it)
   int extracted_side = 0;               // +1/-1: the extracted piece of that cut; 0: a remainder
   int sibling_count = 0;                // pieces that cut made (this one included)

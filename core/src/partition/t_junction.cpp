@@ -164,8 +164,14 @@ std::optional<CutProposal> split_t_junction(const Mesh& part, const TJunction& j
 
   // Everything on the wide side prints from the cap: the initial cut itself is the split, and the
   // wide side's build direction is known.
+  auto on_extracted_side = [&](const Plane& plane, const Vec3& p) {
+    return plane.signed_distance(p) * extracted->extracted_side > 0.0;
+  };
   const bool whole = std::all_of(wide->vertices().begin(), wide->vertices().end(), [&](auto v) {
-    return extracted->plane.signed_distance(wide->point(v)) * extracted->extracted_side > 0.0;
+    const Vec3& p = wide->point(v);
+    return on_extracted_side(extracted->plane, p) ||
+           std::any_of(extracted->union_with.begin(), extracted->union_with.end(),
+                       [&](const Plane& plane) { return on_extracted_side(plane, p); });
   });
   CutProposal proposal;
   if (whole) {
@@ -179,10 +185,9 @@ std::optional<CutProposal> split_t_junction(const Mesh& part, const TJunction& j
   // Undo the initial cut: on the whole part, the plane the base extraction found separates the narrow
   // branch (with the residue grown over from the cap) from the wide one. The narrow centre lies on
   // the base's side of that plane, inside the part; that side's printability is not known.
-  if (extracted->plane.signed_distance(junction.narrow_centre) * extracted->extracted_side <= 0.0) {
-    return std::nullopt;
-  }
+  if (!on_extracted_side(extracted->plane, junction.narrow_centre)) return std::nullopt;
   proposal.plane = extracted->plane;
+  proposal.union_with = extracted->union_with;  // its pieces were the wide side's, not the part's
   proposal.extracted_side = extracted->extracted_side;
   proposal.anchor = junction.narrow_centre;
   proposal.extracted_volume = narrow_volume + extracted->extracted_volume;

@@ -164,24 +164,6 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
   return tips;
 }
 
-double point_triangle_distance_squared(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 n = (b - a).cross(c - a);
-  const double n2 = n.squaredNorm();
-  if (n2 > 0.0) {
-    const Vec3 q = p - n * (n.dot(p - a) / n2);
-    const bool inside = (b - a).cross(q - a).dot(n) >= 0.0 && (c - b).cross(q - b).dot(n) >= 0.0 &&
-                        (a - c).cross(q - c).dot(n) >= 0.0;
-    if (inside) return (p - q).squaredNorm();
-  }
-  auto segment = [&](const Vec3& u, const Vec3& v) {
-    const Vec3 e = v - u;
-    const double e2 = e.squaredNorm();
-    const double t = e2 > 0.0 ? std::clamp((p - u).dot(e) / e2, 0.0, 1.0) : 0.0;
-    return (p - (u + t * e)).squaredNorm();
-  };
-  return std::min({segment(a, b), segment(b, c), segment(c, a)});
-}
-
 Mesh::FaceHandle closest_face(const Mesh& part, const Vec3& p) {
   Mesh::FaceHandle best;
   double best_d2 = std::numeric_limits<double>::infinity();

@@ -25,6 +25,10 @@ struct CutResult {
 // 2-manifold. Throws InvalidMesh when the input is not closed and oriented, or intersects itself
 // in the plane.
 CutResult plane_cut(const Mesh& mesh, const Plane& plane);
+// The same with vertices within `on_plane_tolerance` (a length) counting as lying in the plane.
+// Meshes that share faces (the two sides of an earlier cut) are split alike only under one
+// tolerance: the default depends on each mesh's bounding box.
+CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance);
 
 // The section of the mesh by the plane, by the same splitting plane_cut uses: closed polylines (the
 // last point joins the first), each running counter-clockwise around the material seen from the

@@ -1,0 +1,259 @@
+#include "union_cut.hpp"
+
+#include "closed_components.hpp"
+#include "procedures.hpp"
+
+#include <splitprint/core/errors.hpp>
+#include <splitprint/core/plane_cut.hpp>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <unordered_map>
+
+namespace splitprint::core::partition {
+
+namespace {
+
+using Triangle = std::array<int, 3>;
+
+// Hashing of exact coordinates and of sorted vertex triples: cells share points to the last bit.
+struct BitsHash {
+  template <std::size_t N, typename T>
+  std::size_t operator()(const std::array<T, N>& key) const {
+    std::uint64_t h = 1469598103934665603ull;
+    for (const T& k : key) {
+      h ^= static_cast<std::uint64_t>(k);
+      h *= 1099511628211ull;
+      h ^= h >> 29;
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+
+// 0 inside the closed mesh (its winding number about p is 1), else p's distance to its surface.
+double distance_to_cell(const Vec3& p, const Mesh& mesh) {
+  double solid_angle = 0.0;
+  double d2 = std::numeric_limits<double>::infinity();
+  for (auto f : mesh.faces()) {
+    auto fv = mesh.cfv_iter(f);
+    const Vec3& a = mesh.point(*fv);
+    const Vec3& b = mesh.point(*++fv);
+    const Vec3& c = mesh.point(*++fv);
+    d2 = std::min(d2, point_triangle_distance_squared(p, a, b, c));
+    // Van Oosterom and Strackee's formula for the triangle's solid angle seen from p.
+    const Vec3 u = a - p, v = b - p, w = c - p;
+    const double lu = u.norm(), lv = v.norm(), lw = w.norm();
+    const double numerator = u.dot(v.cross(w));
+    const double denominator = lu * lv * lw + u.dot(v) * lw + v.dot(w) * lu + w.dot(u) * lv;
+    solid_angle += 2.0 * std::atan2(numerator, denominator);
+  }
+  return solid_angle > 2.0 * std::numbers::pi ? 0.0 : std::sqrt(d2);
+}
+
+// All cells' triangles over one welded point list.
+struct WeldedCells {
+  std::vector<Vec3> points;
+  std::vector<std::vector<Triangle>> triangles;  // per cell
+  // For each cell's triangle, the cell holding the same triangle the other way round (a cap they
+  // share), or -1.
+  std::vector<std::vector<int>> twin_cell;
+};
+
+WeldedCells weld(const std::vector<CellComplex::Cell>& cells) {
+  WeldedCells out;
+  std::unordered_map<std::array<std::uint64_t, 3>, int, BitsHash> id_of_point;
+  std::unordered_map<std::array<int, 3>, std::pair<int, int>, BitsHash> first_holder;
+  out.triangles.resize(cells.size());
+  out.twin_cell.resize(cells.size());
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    const Mesh& mesh = *cells[c].mesh;
+    std::vector<int> id(mesh.n_vertices());
+    for (auto v : mesh.vertices()) {
+      const Vec3& p = mesh.point(v);
+      const std::array<std::uint64_t, 3> key{std::bit_cast<std::uint64_t>(p.x()), std::bit_cast<std::uint64_t>(p.y()),
+                                             std::bit_cast<std::uint64_t>(p.z())};
+      auto [it, inserted] = id_of_point.try_emplace(key, static_cast<int>(out.points.size()));
+      if (inserted) out.points.push_back(p);
+      id[v.idx()] = it->second;
+    }
+    auto& tris = out.triangles[c];
+    tris.reserve(mesh.n_faces());
+    out.twin_cell[c].assign(mesh.n_faces(), -1);
+    for (auto f : mesh.faces()) {
+      auto fv = mesh.cfv_iter(f);
+      Triangle t;
+      for (int& corner : t) corner = id[(fv++)->idx()];
+      Triangle key = t;
+      std::sort(key.begin(), key.end());
+      const int index = static_cast<int>(tris.size());
+      tris.push_back(t);
+      auto [it, inserted] = first_holder.try_emplace(key, static_cast<int>(c), index);
+      if (!inserted && it->second.first != static_cast<int>(c)) {
+        out.twin_cell[c][index] = it->second.first;
+        out.twin_cell[it->second.first][it->second.second] = static_cast<int>(c);
+      }
+    }
+  }
+  return out;
+}
+
+// The triangles of the cells in `group`, less the caps two of them share, as closed meshes.
+std::vector<Mesh> glue(const WeldedCells& welded, const std::vector<char>& in_group, char group) {
+  std::vector<Triangle> soup;
+  for (std::size_t c = 0; c < welded.triangles.size(); ++c) {
+    if (in_group[c] != group) continue;
+    for (std::size_t t = 0; t < welded.triangles[c].size(); ++t) {
+      const int twin = welded.twin_cell[c][t];
+      if (twin < 0 || in_group[twin] != group) soup.push_back(welded.triangles[c][t]);
+    }
+  }
+  thread_local detail::ComponentScratch scratch;
+  return detail::closed_components(welded.points, soup, scratch);
+}
+
+}  // namespace
+
+namespace {
+constexpr double kNeedleArea2 = 1e-10;
+constexpr double kNearPlane = 1e-5;
+}  // namespace
+
+double needle_length_scale(const ProcedureContext& ctx) {
+  return ctx.tolerance.length_scale > 0.0 ? ctx.tolerance.length_scale : ctx.model_size;
+}
+
+bool has_needle_at(std::span<const Mesh> pieces, const Plane& plane, double length_scale) {
+  const double needle = kNeedleArea2 * length_scale * length_scale;
+  const double near = kNearPlane * length_scale;
+  for (const Mesh& piece : pieces) {
+    for (auto f : piece.faces()) {
+      auto fv = piece.cfv_iter(f);
+      const Vec3& a = piece.point(*fv);
+      const Vec3& b = piece.point(*++fv);
+      const Vec3& c = piece.point(*++fv);
+      const bool touches = std::abs(plane.signed_distance(a)) <= near || std::abs(plane.signed_distance(b)) <= near ||
+                           std::abs(plane.signed_distance(c)) <= near;
+      if (touches && (b - a).cross(c - a).norm() <= needle) return true;
+    }
+  }
+  return false;
+}
+
+CellComplex::CellComplex(const Mesh& part)
+    : on_plane_(1e-6 * bounding_box(part).diagonal()), cells_{Cell{std::make_shared<const Mesh>(part), {}}} {}
+
+std::optional<CellComplex> CellComplex::cut(const Plane& plane) const {
+  CellComplex next;
+  next.on_plane_ = on_plane_;
+  next.planes_ = planes_;
+  next.planes_.push_back(plane);
+  try {
+    for (const Cell& cell : cells_) {
+      // A plane clear of the cell's box leaves it whole (plane_cut would copy it).
+      const BoundingBox box = bounding_box(*cell.mesh);
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (int corner = 0; corner < 8; ++corner) {
+        const Vec3 p((corner & 1 ? box.max : box.min).x(), (corner & 2 ? box.max : box.min).y(),
+                     (corner & 4 ? box.max : box.min).z());
+        lo = std::min(lo, plane.signed_distance(p));
+        hi = std::max(hi, plane.signed_distance(p));
+      }
+      if (lo > 0.0 || hi < 0.0) {
+        Cell whole = cell;
+        whole.sides.push_back(lo > 0.0 ? 1 : -1);
+        next.cells_.push_back(std::move(whole));
+        continue;
+      }
+      CutResult result = plane_cut(*cell.mesh, plane, on_plane_);
+      for (auto [pieces, s] : {std::pair{&result.above, 1}, std::pair{&result.below, -1}}) {
+        for (Mesh& piece : *pieces) {
+          Cell split{std::make_shared<const Mesh>(std::move(piece)), cell.sides};
+          split.sides.push_back(static_cast<signed char>(s));
+          next.cells_.push_back(std::move(split));
+        }
+      }
+    }
+  } catch (const InvalidMesh&) {
+    return std::nullopt;
+  }
+  return next;
+}
+
+std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double length_scale, bool with_rest) const {
+  // The anchor's cell: the one holding it, or else the nearest to it; on the sub-parts' side of the
+  // most planes where cells touch it alike (an anchor on a face the cells share).
+  const std::size_t n = cells_.size();
+  auto planes_on_side = [&](std::size_t c) { return std::count(cells_[c].sides.begin(), cells_[c].sides.end(), side); };
+  std::size_t anchor_cell = n;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < n; ++c) {
+    if (planes_on_side(c) == 0) continue;
+    const double d = distance_to_cell(anchor, *cells_[c].mesh);
+    if (anchor_cell == n || d < nearest || (d == nearest && planes_on_side(c) > planes_on_side(anchor_cell))) {
+      anchor_cell = c;
+      nearest = d;
+    }
+  }
+  if (anchor_cell == n) return std::nullopt;
+
+  const WeldedCells welded = weld(cells_);
+  std::vector<std::vector<int>> neighbours(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    for (int twin : welded.twin_cell[c]) {
+      if (twin >= 0 && std::find(neighbours[c].begin(), neighbours[c].end(), twin) == neighbours[c].end()) {
+        neighbours[c].push_back(twin);
+      }
+    }
+  }
+  // Each sub-part: the cells on the plane's side reached from the anchor's cell through shared caps.
+  std::vector<char> extracted(n, 0);
+  for (std::size_t i = 0; i < planes_.size(); ++i) {
+    if (cells_[anchor_cell].sides[i] != side) continue;
+    std::vector<char> seen(n, 0);
+    std::vector<std::size_t> stack{anchor_cell};
+    seen[anchor_cell] = 1;
+    while (!stack.empty()) {
+      const std::size_t c = stack.back();
+      stack.pop_back();
+      extracted[c] = 1;
+      for (int m : neighbours[c]) {
+        if (!seen[m] && cells_[m].sides[i] == side) {
+          seen[m] = 1;
+          stack.push_back(static_cast<std::size_t>(m));
+        }
+      }
+    }
+  }
+
+  try {
+    std::vector<Mesh> united = glue(welded, extracted, 1);
+    if (united.size() != 1) return std::nullopt;
+    UnionCut result{std::move(united.front()), with_rest ? glue(welded, extracted, 0) : std::vector<Mesh>{}};
+    for (const Plane& plane : planes_) {
+      if (has_needle_at(result.rest, plane, length_scale) ||
+          has_needle_at(std::span(&result.extracted, 1), plane, length_scale)) {
+        return std::nullopt;
+      }
+    }
+    return result;
+  } catch (const InvalidMesh&) {
+    return std::nullopt;
+  }
+}
+
+std::optional<UnionCut> union_cut(const Mesh& part, std::span<const Plane> planes, int side, const Vec3& anchor,
+                                  double length_scale) {
+  std::optional<CellComplex> complex = CellComplex(part);
+  for (const Plane& plane : planes) {
+    complex = complex->cut(plane);
+    if (!complex) return std::nullopt;
+  }
+  return complex->unite(side, anchor, length_scale, /*with_rest=*/true);
+}
+
+}  // namespace splitprint::core::partition

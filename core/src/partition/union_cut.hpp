@@ -1,0 +1,57 @@
+#pragma once
+// Private to the partitioner: the cut §4.1 ends with. Base extraction finds one printable sub-part
+// per rotation of its cut plane, all printable from the same base and connected through it; the
+// paper outputs their union, a sub-part bounded by several planes.
+
+#include <splitprint/core/mesh.hpp>
+#include <splitprint/core/plane.hpp>
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace splitprint::core::partition {
+
+struct UnionCut {
+  Mesh extracted;          // the union of the sub-parts
+  std::vector<Mesh> rest;  // what remains, one mesh per connected piece
+};
+
+// The part cut into cells by planes added one at a time (cells a plane misses are shared, not
+// copied), so a union can grow plane by plane.
+class CellComplex {
+ public:
+  explicit CellComplex(const Mesh& part);
+  // This complex cut by one more plane; nullopt when a cut fails.
+  std::optional<CellComplex> cut(const Plane& plane) const;
+  // union_cut over the planes cut so far; `rest` is left empty unless `with_rest`.
+  std::optional<UnionCut> unite(int side, const Vec3& anchor, double length_scale, bool with_rest) const;
+
+  struct Cell {
+    std::shared_ptr<const Mesh> mesh;
+    std::vector<signed char> sides;  // per plane: +1 on its normal side, -1 on the other
+  };
+
+ private:
+  CellComplex() = default;
+  // One tolerance for every cell, plane_cut's default for the part: the copies of a cap that two
+  // cells share must be split alike by the planes after it.
+  double on_plane_ = 0.0;
+  std::vector<Plane> planes_;
+  std::vector<Cell> cells_;
+};
+
+// For each plane, the sub-part is the connected component of `part` on the `side` (+1 normal side,
+// -1 the other) of the plane that holds the anchor: the cut's cell holding it, or else nearest to
+// it, among the cells on that side of some plane. The part is cut by every plane into cells, and
+// the cells of each side glued back along the caps they share (plane_cut gives both sides of a
+// section the same triangles, and later cuts split both copies alike), so the result has the
+// cells' surface triangles and no others. Empty when a cut fails, no cell is on `side` of any plane,
+// the cells do not glue into closed 2-manifolds (a vertex one cell put in a plane and its
+// neighbour beside it), or a needle triangle (has_needle_at, relative to `length_scale`) is left
+// where planes cross the surface close together.
+std::optional<UnionCut> union_cut(const Mesh& part, std::span<const Plane> planes, int side, const Vec3& anchor,
+                                  double length_scale);
+
+}  // namespace splitprint::core::partition
