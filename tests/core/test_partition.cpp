@@ -4,11 +4,13 @@
 #include "../../core/src/partition/search.hpp"
 #include "../../core/src/partition/union_cut.hpp"
 #include "../../core/src/resting_regions.hpp"
+#include "paths.hpp"
 #include "shapes.hpp"
 #include "test_plane_cut_checks.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/first_layer.hpp>
+#include <splitprint/core/mesh_io.hpp>
 #include <splitprint/core/partition.hpp>
 #include <splitprint/core/plane_cut.hpp>
 #include <splitprint/core/printability.hpp>
@@ -184,6 +186,43 @@ TEST(ExtractBase, TheSubPartsOfEveryRotationAreUnited) {
   EXPECT_GT(signed_volume(united->extracted), signed_volume(largest->extracted) + 1.0);
   EXPECT_LT(signed_volume(united->extracted), 9000.0);  // the stem below the left underside at most
   EXPECT_TRUE(check_printable(united->extracted, Plane{Vec3::UnitZ(), 0.0}, 150.0).printable);
+}
+
+TEST(ExtractBase, UnionsOnTheCapsOfASharedModelPrintAndTileThePiece) {
+  // The search's bases are mostly the caps of its cuts: octopus (150 mm) cut through its centre
+  // across each axis, every base of every piece extracted. Each union must be a closed part that
+  // prints from its base, hold the largest sub-part, and with the rest make up the piece.
+  Mesh octopus = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  scale_uniform(octopus, 150.0 / bounding_box(octopus).extent().maxCoeff());
+  const ProcedureContext ctx = context(150, 150);
+  const BoundingBox box = bounding_box(octopus);
+  const Vec3 centre = 0.5 * (box.min + box.max);
+  int unions = 0;
+  for (const Vec3& axis : {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3::UnitZ())}) {
+    CutResult halves = plane_cut(octopus, Plane::through_point(axis, centre));
+    for (const auto* side : {&halves.above, &halves.below}) {
+      for (const Mesh& piece : *side) {
+        for (const PlanarRegion& base : usable_bases(piece, ctx)) {
+          const auto cut = extract_base(piece, base, ctx);
+          if (!cut || cut->union_with.empty()) continue;
+          ++unions;
+          ASSERT_TRUE(cut->united);
+          const UnionCut& united = *cut->united;
+          test::expect_closed_part(united.extracted);
+          EXPECT_TRUE(check_printable(united.extracted, bed_plane(united.extracted, *cut->build_direction),
+                                      ctx.theta_crit_deg)
+                          .printable);
+          const auto largest = union_cut(piece, std::span(&cut->plane, 1), cut->extracted_side, cut->anchor, 150.0);
+          ASSERT_TRUE(largest.has_value());
+          EXPECT_GE(signed_volume(united.extracted), signed_volume(largest->extracted) * (1 - 1e-9));
+          for (const Mesh& rest : united.rest) test::expect_closed_part(rest);
+          EXPECT_NEAR(signed_volume(united.extracted) + test::total_volume(united.rest), signed_volume(piece),
+                      1e-9 * signed_volume(piece));
+        }
+      }
+    }
+  }
+  EXPECT_GT(unions, 0);
 }
 
 // A union cut's pieces: closed 2-manifolds, the union first, with the volumes expected.
