@@ -214,6 +214,9 @@ core::PartitionResult partition(const core::Mesh& mesh, const PrinterProfile& pr
   partition_options.bed = {profile.bed_x - 2.0 * options.edge_margin, profile.bed_y - 2.0 * options.edge_margin,
                            profile.build_height};
   partition_options.first_layer = first_layer_rule(profile);
+  // With the union, octopus at 80 mm (150°) left a 1.5 mm³ part too small for a first layer on
+  // each of seeds 1-3 (session 8); the single planes give none.
+  partition_options.unite_sub_parts = false;
   partition_options.progress = progress.span(0.0, attempt_partition_share);
   core::PartitionResult result = core::partition_mesh(mesh, partition_options);
   if (!result.found()) {

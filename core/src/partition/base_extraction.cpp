@@ -183,7 +183,7 @@ std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& ba
     const double g = radians(gamma);
     sweep = (std::cos(g) * sweep + std::sin(g) * towards).normalized();
   }
-  if (best) unite_sub_parts(part, *best, planes, ctx);
+  if (best && ctx.unite_sub_parts) unite_sub_parts(part, *best, planes, ctx);
   return best;
 }
 

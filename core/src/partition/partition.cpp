@@ -243,6 +243,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   partition::SearchSettings base_settings;
   base_settings.ctx.theta_crit_deg = theta - kAngleMarginDeg;
   base_settings.ctx.model_size = size;
+  base_settings.ctx.unite_sub_parts = options.unite_sub_parts;
   base_settings.ctx.tolerance =
       options.paper_tolerance ? PrintabilityTolerance::paper(size) : PrintabilityTolerance::strict();
   if (options.ridges == RidgeRule::ignore) base_settings.ctx.tolerance.check_ridges = false;

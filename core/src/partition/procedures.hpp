@@ -46,6 +46,7 @@ struct ProcedureContext {
   double theta_crit_deg = 150.0;
   PrintabilityTolerance tolerance{};
   double model_size = 1.0;  // longest side of the whole model, for relative tolerances
+  bool unite_sub_parts = true;  // base extraction's union (PartitionOptions::unite_sub_parts)
 };
 
 inline double point_triangle_distance_squared(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {

@@ -54,6 +54,8 @@ struct PartitionOptions {
   RidgeRule ridges = RidgeRule::prefer;  // strict only: the paper's rule never judges ridges
   BuildVolume bed;
   bool post_process = true;      // §4.5 merge and retraction
+  // §4.1's union of the rotations' sub-parts; off, base extraction keeps the largest one's plane.
+  bool unite_sub_parts = true;
   // When active, post-processing stands or cuts each part so it has a first layer (first_layer.hpp):
   // a part left on a tip too thin is cut across its build direction, and the tip printed upside down.
   FirstLayerRule first_layer;
