@@ -105,10 +105,6 @@ bool may_add(const Mesh& part, const Plane& plane, std::span<const Plane> taken,
   return false;
 }
 
-bool prints_from(const Mesh& mesh, const Vec3& direction, const ProcedureContext& ctx) {
-  return check_printable(mesh, bed_plane(mesh, direction), ctx.theta_crit_deg, ctx.tolerance).printable;
-}
-
 // The union of the rotations' sub-parts (§4.1), built plane by plane from the largest one's: a
 // plane joins when its sub-part reaches beyond the union so far, it differs from the planes taken
 // by kUnionMinAngleDeg (the last rotations move the plane by fractions of a degree, adding slivers),
@@ -143,6 +139,10 @@ void unite_sub_parts(const Mesh& part, CutProposal& largest, const std::vector<P
 }
 
 }  // namespace
+
+bool prints_from(const Mesh& mesh, const Vec3& direction, const ProcedureContext& ctx) {
+  return check_printable(mesh, bed_plane(mesh, direction), ctx.theta_crit_deg, ctx.tolerance).printable;
+}
 
 std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& base, const ProcedureContext& ctx) {
   if (base.faces.empty()) return std::nullopt;

@@ -97,11 +97,7 @@ std::vector<Mesh> components(const Mesh& mesh) {
 class InsideTest {
  public:
   explicit InsideTest(const Mesh& mesh) {
-    for (auto f : mesh.faces()) {
-      auto fv = mesh.cfv_iter(f);
-      const Vec3 a = mesh.point(*fv), b = mesh.point(*++fv), c = mesh.point(*++fv);
-      triangles_.push_back({a, b, c});
-    }
+    for (auto f : mesh.faces()) triangles_.push_back(partition::triangle_corners(mesh, f));
     const BoundingBox box = bounding_box(mesh);
     lo_ = box.min;
     hi_ = box.max;

@@ -49,6 +49,13 @@ struct ProcedureContext {
   bool unite_sub_parts = true;  // base extraction's union (PartitionOptions::unite_sub_parts)
 };
 
+inline std::array<Vec3, 3> triangle_corners(const Mesh& mesh, Mesh::FaceHandle f) {
+  auto fv = mesh.cfv_iter(f);
+  const Vec3& a = mesh.point(*fv);
+  const Vec3& b = mesh.point(*++fv);
+  return {a, b, mesh.point(*++fv)};
+}
+
 inline double point_triangle_distance_squared(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 n = (b - a).cross(c - a);
   const double n2 = n.squaredNorm();
@@ -77,6 +84,10 @@ inline double distance_to_box(const Vec3& p, const BoundingBox& box) {
 bool has_needle_at(std::span<const Mesh> pieces, const Plane& plane, double length_scale);
 // The length the needle test is relative to: the whole model's, as verify-partition judges parts.
 double needle_length_scale(const ProcedureContext& ctx);
+
+// Whether a piece prints standing on its lowest point along `direction`, at the context's θcrit and
+// tolerance (the build volume aside).
+bool prints_from(const Mesh& mesh, const Vec3& direction, const ProcedureContext& ctx);
 
 // A planar region of a part: faces with equal normals connected by edges.
 struct PlanarRegion {

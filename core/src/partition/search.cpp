@@ -33,11 +33,6 @@ bool fits(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
   return fits_build_volume(posed_along(mesh, direction, bed), bed);
 }
 
-bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings) {
-  const PrintabilityReport report =
-      check_printable(mesh, bed_plane(mesh, direction), settings.ctx.theta_crit_deg, settings.ctx.tolerance);
-  return report.printable && fits(mesh, direction, settings.bed);
-}
 
 // The hinted directions first (cheap), then the general orientation search.
 std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings) {
@@ -532,6 +527,10 @@ std::vector<NodePtr> give_first_layers(const std::vector<NodePtr>& leaves, const
   return out;
 }
 
+bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings) {
+  return prints_from(mesh, direction, settings.ctx) && fits(mesh, direction, settings.bed);
+}
+
 std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings) {
   auto node = std::make_shared<Node>();
   std::vector<Vec3> hints;
@@ -694,6 +693,7 @@ std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSetti
   std::vector<std::pair<const Node*, int>> done;
   while (retract_once(leaves, settings, retraction, done, cuts_done)) {
   }
+  leaves = merge_interfacing_parts(std::move(leaves), settings);
   for (NodePtr& leaf : leaves) leaf = settle_on_broadest_base(leaf, settings);
   return leaves;
 }

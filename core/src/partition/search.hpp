@@ -79,6 +79,9 @@ struct SearchOutcome {
   const Improvement* best_within(int cuts) const;
 };
 
+// Whether the piece prints from `direction` and fits the build volume that way.
+bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings);
+
 // A piece judged for printability: the hinted direction first, then find_build_direction.
 std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings);
 
@@ -114,10 +117,17 @@ std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const Part
 
 // §4.5: replaces sibling leaves by their parent where the parent prints from one of their
 // directions, and moves extracted pieces' cut planes back by `retraction` where every resulting
-// piece still prints; then stands each leaf on its broadest flat region it prints from, when that is
+// piece still prints; then merges other interfacing leaves (merge_interfacing_parts) and stands each leaf on its broadest flat region it prints from, when that is
 // broader than what it rests on. Returns the new leaves and adds the cuts made to `cuts_done`.
 std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
                                   int& cuts_done);
+
+// §4.5's merge of any two leaves of one input piece that share a cap (not only siblings that make up
+// their parent): the piece is cut into cells by every plane that cut the leaves' ancestors, each
+// cell goes to the leaf it lies in, and a pair of leaves is replaced by the union of its cells
+// when that prints from one of the pair's directions; pairs are tried until none merges. Merged
+// leaves have no parent. Leaves are kept as they are where the cells do not work out.
+std::vector<NodePtr> merge_interfacing_parts(std::vector<NodePtr> leaves, const SearchSettings& settings);
 
 // Leaves without a first layer under FirstLayerRule: a part on a tip or an edge is turned onto a flat
 // region that gives one, or else cut across its build direction where the section is thick enough,

@@ -168,10 +168,7 @@ Mesh::FaceHandle closest_face(const Mesh& part, const Vec3& p) {
   Mesh::FaceHandle best;
   double best_d2 = std::numeric_limits<double>::infinity();
   for (auto f : part.faces()) {
-    auto fv = part.cfv_iter(f);
-    const Vec3& a = part.point(*fv);
-    const Vec3& b = part.point(*++fv);
-    const Vec3& c = part.point(*++fv);
+    const auto [a, b, c] = triangle_corners(part, f);
     const double d2 = point_triangle_distance_squared(p, a, b, c);
     if (d2 < best_d2) {
       best_d2 = d2;

@@ -35,15 +35,13 @@ struct BitsHash {
   }
 };
 
-// 0 inside the closed mesh (its winding number about p is 1), else p's distance to its surface.
+}  // namespace
+
 double distance_to_cell(const Vec3& p, const Mesh& mesh) {
   double solid_angle = 0.0;
   double d2 = std::numeric_limits<double>::infinity();
   for (auto f : mesh.faces()) {
-    auto fv = mesh.cfv_iter(f);
-    const Vec3& a = mesh.point(*fv);
-    const Vec3& b = mesh.point(*++fv);
-    const Vec3& c = mesh.point(*++fv);
+    const auto [a, b, c] = triangle_corners(mesh, f);
     d2 = std::min(d2, point_triangle_distance_squared(p, a, b, c));
     // Van Oosterom and Strackee's formula for the triangle's solid angle seen from p.
     const Vec3 u = a - p, v = b - p, w = c - p;
@@ -55,21 +53,12 @@ double distance_to_cell(const Vec3& p, const Mesh& mesh) {
   return solid_angle > 2.0 * std::numbers::pi ? 0.0 : std::sqrt(d2);
 }
 
-// All cells' triangles over one welded point list.
-struct WeldedCells {
-  std::vector<Vec3> points;
-  std::vector<std::vector<Triangle>> triangles;  // per cell
-  // For each cell's triangle, the cell holding the same triangle the other way round (a cap they
-  // share), or -1.
-  std::vector<std::vector<int>> twin_cell;
-};
-
-WeldedCells weld(const std::vector<CellComplex::Cell>& cells) {
-  WeldedCells out;
+WeldedCells::WeldedCells(const CellComplex& complex) {
+  const auto& cells = complex.cells();
   std::unordered_map<std::array<std::uint64_t, 3>, int, BitsHash> id_of_point;
   std::unordered_map<std::array<int, 3>, std::pair<int, int>, BitsHash> first_holder;
-  out.triangles.resize(cells.size());
-  out.twin_cell.resize(cells.size());
+  triangles_.resize(cells.size());
+  twin_cell_.resize(cells.size());
   for (std::size_t c = 0; c < cells.size(); ++c) {
     const Mesh& mesh = *cells[c].mesh;
     std::vector<int> id(mesh.n_vertices());
@@ -77,13 +66,13 @@ WeldedCells weld(const std::vector<CellComplex::Cell>& cells) {
       const Vec3& p = mesh.point(v);
       const std::array<std::uint64_t, 3> key{std::bit_cast<std::uint64_t>(p.x()), std::bit_cast<std::uint64_t>(p.y()),
                                              std::bit_cast<std::uint64_t>(p.z())};
-      auto [it, inserted] = id_of_point.try_emplace(key, static_cast<int>(out.points.size()));
-      if (inserted) out.points.push_back(p);
+      auto [it, inserted] = id_of_point.try_emplace(key, static_cast<int>(points_.size()));
+      if (inserted) points_.push_back(p);
       id[v.idx()] = it->second;
     }
-    auto& tris = out.triangles[c];
+    auto& tris = triangles_[c];
     tris.reserve(mesh.n_faces());
-    out.twin_cell[c].assign(mesh.n_faces(), -1);
+    twin_cell_[c].assign(mesh.n_faces(), -1);
     for (auto f : mesh.faces()) {
       auto fv = mesh.cfv_iter(f);
       Triangle t;
@@ -94,29 +83,33 @@ WeldedCells weld(const std::vector<CellComplex::Cell>& cells) {
       tris.push_back(t);
       auto [it, inserted] = first_holder.try_emplace(key, static_cast<int>(c), index);
       if (!inserted && it->second.first != static_cast<int>(c)) {
-        out.twin_cell[c][index] = it->second.first;
-        out.twin_cell[it->second.first][it->second.second] = static_cast<int>(c);
+        twin_cell_[c][index] = it->second.first;
+        twin_cell_[it->second.first][it->second.second] = static_cast<int>(c);
       }
     }
   }
-  return out;
+  neighbours_.resize(cells.size());
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    for (int twin : twin_cell_[c]) {
+      if (twin >= 0 && std::find(neighbours_[c].begin(), neighbours_[c].end(), twin) == neighbours_[c].end()) {
+        neighbours_[c].push_back(twin);
+      }
+    }
+  }
 }
 
-// The triangles of the cells in `group`, less the caps two of them share, as closed meshes.
-std::vector<Mesh> glue(const WeldedCells& welded, const std::vector<char>& in_group, char group) {
+std::vector<Mesh> WeldedCells::glue(const std::vector<char>& in_group, char group) const {
   std::vector<Triangle> soup;
-  for (std::size_t c = 0; c < welded.triangles.size(); ++c) {
+  for (std::size_t c = 0; c < triangles_.size(); ++c) {
     if (in_group[c] != group) continue;
-    for (std::size_t t = 0; t < welded.triangles[c].size(); ++t) {
-      const int twin = welded.twin_cell[c][t];
-      if (twin < 0 || in_group[twin] != group) soup.push_back(welded.triangles[c][t]);
+    for (std::size_t t = 0; t < triangles_[c].size(); ++t) {
+      const int twin = twin_cell_[c][t];
+      if (twin < 0 || in_group[static_cast<std::size_t>(twin)] != group) soup.push_back(triangles_[c][t]);
     }
   }
   thread_local detail::ComponentScratch scratch;
-  return detail::closed_components(welded.points, soup, scratch);
+  return detail::closed_components(points_, soup, scratch);
 }
-
-}  // namespace
 
 namespace {
 constexpr double kNeedleArea2 = 1e-10;
@@ -132,10 +125,7 @@ bool has_needle_at(std::span<const Mesh> pieces, const Plane& plane, double leng
   const double near = kNearPlane * length_scale;
   for (const Mesh& piece : pieces) {
     for (auto f : piece.faces()) {
-      auto fv = piece.cfv_iter(f);
-      const Vec3& a = piece.point(*fv);
-      const Vec3& b = piece.point(*++fv);
-      const Vec3& c = piece.point(*++fv);
+      const auto [a, b, c] = triangle_corners(piece, f);
       const bool touches = std::abs(plane.signed_distance(a)) <= near || std::abs(plane.signed_distance(b)) <= near ||
                            std::abs(plane.signed_distance(c)) <= near;
       if (touches && (b - a).cross(c - a).norm() <= needle) return true;
@@ -201,15 +191,7 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   }
   if (anchor_cell == n) return std::nullopt;
 
-  const WeldedCells welded = weld(cells_);
-  std::vector<std::vector<int>> neighbours(n);
-  for (std::size_t c = 0; c < n; ++c) {
-    for (int twin : welded.twin_cell[c]) {
-      if (twin >= 0 && std::find(neighbours[c].begin(), neighbours[c].end(), twin) == neighbours[c].end()) {
-        neighbours[c].push_back(twin);
-      }
-    }
-  }
+  const WeldedCells welded(*this);
   // Each sub-part: the cells on the plane's side reached from the anchor's cell through shared caps.
   std::vector<char> extracted(n, 0);
   for (std::size_t i = 0; i < planes_.size(); ++i) {
@@ -221,7 +203,7 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
       const std::size_t c = stack.back();
       stack.pop_back();
       extracted[c] = 1;
-      for (int m : neighbours[c]) {
+      for (int m : welded.neighbours(c)) {
         if (!seen[m] && cells_[m].sides[i] == side) {
           seen[m] = 1;
           stack.push_back(static_cast<std::size_t>(m));
@@ -231,9 +213,9 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   }
 
   try {
-    std::vector<Mesh> united = glue(welded, extracted, 1);
+    std::vector<Mesh> united = welded.glue(extracted, 1);
     if (united.size() != 1) return std::nullopt;
-    UnionCut result{std::move(united.front()), with_rest ? glue(welded, extracted, 0) : std::vector<Mesh>{}};
+    UnionCut result{std::move(united.front()), with_rest ? welded.glue(extracted, 0) : std::vector<Mesh>{}};
     for (const Plane& plane : planes_) {
       if (has_needle_at(result.rest, plane, length_scale) ||
           has_needle_at(std::span(&result.extracted, 1), plane, length_scale)) {

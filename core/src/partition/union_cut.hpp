@@ -6,6 +6,7 @@
 #include <splitprint/core/mesh.hpp>
 #include <splitprint/core/plane.hpp>
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <span>
@@ -32,6 +33,8 @@ class CellComplex {
     std::shared_ptr<const Mesh> mesh;
     std::vector<signed char> sides;  // per plane: +1 on its normal side, -1 on the other
   };
+  const std::vector<Cell>& cells() const { return cells_; }
+  const std::vector<Plane>& planes() const { return planes_; }
 
  private:
   CellComplex() = default;
@@ -41,6 +44,28 @@ class CellComplex {
   std::vector<Plane> planes_;
   std::vector<Cell> cells_;
 };
+
+// A complex's cells over one welded point list (exact coordinates), with the caps they share.
+class WeldedCells {
+ public:
+  explicit WeldedCells(const CellComplex& complex);
+  // The cells sharing a cap with cell c.
+  const std::vector<int>& neighbours(std::size_t c) const { return neighbours_[c]; }
+  // The triangles of the cells with in_group[c] == group, less the caps two of them share, as
+  // closed meshes; throws InvalidMesh when they do not glue into closed 2-manifolds.
+  std::vector<Mesh> glue(const std::vector<char>& in_group, char group) const;
+
+ private:
+  std::vector<Vec3> points_;
+  std::vector<std::vector<std::array<int, 3>>> triangles_;  // per cell
+  // For each cell's triangle, the cell holding the same triangle the other way round, or -1.
+  std::vector<std::vector<int>> twin_cell_;
+  std::vector<std::vector<int>> neighbours_;
+};
+
+// 0 when p is inside the closed mesh (its winding number about p is 1), else p's distance to its
+// surface.
+double distance_to_cell(const Vec3& p, const Mesh& mesh);
 
 // For each plane, the sub-part is the connected component of `part` on the `side` (+1 normal side,
 // -1 the other) of the plane that holds the anchor: the cut's cell holding it, or else nearest to

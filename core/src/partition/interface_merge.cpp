@@ -1,0 +1,192 @@
+// §4.5's merge of interfacing parts in general: two leaves that share a cap, whichever cuts made
+// them, become one part when their union prints from one of their directions. Siblings that make
+// up their parent are merged by post_process already; this finds the rest (a part cut off early
+// and one cut from its neighbour later), which the cut tree does not hold as one piece.
+
+#include "search.hpp"
+#include "union_cut.hpp"
+
+#include <splitprint/core/errors.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace splitprint::core::partition {
+
+namespace {
+
+// The input piece a leaf was cut from.
+const Node* root_of(const Node& leaf) {
+  const Node* n = &leaf;
+  while (n->parent) n = n->parent.get();
+  return n;
+}
+
+// Every plane that cut the leaves' ancestors, once each, in the order met.
+std::vector<Plane> cutting_planes(const std::vector<NodePtr>& leaves) {
+  std::vector<Plane> planes;
+  auto add = [&](const Plane& p) {
+    const bool known = std::any_of(planes.begin(), planes.end(), [&](const Plane& q) {
+      return q.normal == p.normal && q.offset == p.offset;
+    });
+    if (!known) planes.push_back(p);
+  };
+  for (const NodePtr& leaf : leaves) {
+    for (const Node* n = leaf.get(); n->parent; n = n->parent.get()) {
+      add(n->cut);
+      for (const Plane& p : n->cut_union_with) add(p);
+    }
+  }
+  return planes;
+}
+
+double surface_distance_squared(const Vec3& p, const Mesh& mesh) {
+  double d2 = std::numeric_limits<double>::infinity();
+  for (auto f : mesh.faces()) {
+    const auto [a, b, c] = triangle_corners(mesh, f);
+    d2 = std::min(d2, point_triangle_distance_squared(p, a, b, c));
+  }
+  return d2;
+}
+
+// Which leaf each cell lies in, or empty when some cell fits none. A cell with a piece of the
+// input's surface belongs to the leaf whose surface holds the centre of its largest such triangle
+// (off every plane, so inside one leaf's patch); a cell bounded by planes alone is convex and
+// belongs to the leaf holding its vertices' mean.
+std::vector<int> leaf_of_cells(const CellComplex& complex, const std::vector<const Mesh*>& leaves, double on_plane,
+                               double near) {
+  std::vector<BoundingBox> boxes;
+  for (const Mesh* leaf : leaves) boxes.push_back(bounding_box(*leaf));
+  std::vector<int> owner;
+  for (const CellComplex::Cell& cell : complex.cells()) {
+    const Mesh& mesh = *cell.mesh;
+    double largest = 0.0;
+    std::optional<Vec3> probe;
+    for (auto f : mesh.faces()) {
+      const auto [a, b, c] = triangle_corners(mesh, f);
+      const bool on_a_plane = std::any_of(complex.planes().begin(), complex.planes().end(), [&](const Plane& p) {
+        return std::abs(p.signed_distance(a)) <= on_plane && std::abs(p.signed_distance(b)) <= on_plane &&
+               std::abs(p.signed_distance(c)) <= on_plane;
+      });
+      const double area = 0.5 * (b - a).cross(c - a).norm();
+      if (!on_a_plane && area > largest) {
+        largest = area;
+        probe = (a + b + c) / 3.0;
+      }
+    }
+    int best = -1;
+    if (probe) {
+      double best_d2 = near * near;
+      for (std::size_t i = 0; i < leaves.size(); ++i) {
+        const double box_d = distance_to_box(*probe, boxes[i]);
+        if (box_d * box_d > best_d2) continue;
+        const double d2 = surface_distance_squared(*probe, *leaves[i]);
+        if (d2 <= best_d2) {
+          best_d2 = d2;
+          best = static_cast<int>(i);
+        }
+      }
+    } else {
+      Vec3 mean = Vec3::Zero();
+      for (auto v : mesh.vertices()) mean += mesh.point(v);
+      mean /= static_cast<double>(std::max<std::size_t>(1, mesh.n_vertices()));
+      for (std::size_t i = 0; i < leaves.size() && best < 0; ++i) {
+        if (distance_to_box(mean, boxes[i]) == 0.0 && distance_to_cell(mean, *leaves[i]) == 0.0) best = static_cast<int>(i);
+      }
+    }
+    if (best < 0) return {};
+    owner.push_back(best);
+  }
+  return owner;
+}
+
+// The leaves of one input piece (indices into `leaves`), merged pair by pair while some pair merges.
+void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& members, const Node& root,
+                  const SearchSettings& settings) {
+  std::vector<NodePtr> own;
+  for (std::size_t i : members) own.push_back(leaves[i]);
+  const std::vector<Plane> planes = cutting_planes(own);
+  std::optional<CellComplex> complex = CellComplex(root.mesh);
+  for (const Plane& plane : planes) {
+    complex = complex->cut(plane);
+    if (!complex) return;  // a degenerate section: keep the parts as they are
+  }
+  const double size = bounding_box(root.mesh).diagonal();
+  std::vector<const Mesh*> meshes;
+  for (const NodePtr& leaf : own) meshes.push_back(&leaf->mesh);
+  std::vector<int> owner = leaf_of_cells(*complex, meshes, 1e-5 * size, 1e-4 * size);
+  if (owner.empty()) return;
+  const WeldedCells welded(*complex);
+  const double length_scale = needle_length_scale(settings.ctx);
+
+  // A merged leaf takes the lower index; the higher one is left null.
+  auto try_merge = [&](int a, int b) {
+    std::vector<char> in_pair(owner.size(), 0);
+    for (std::size_t c = 0; c < owner.size(); ++c) in_pair[c] = owner[c] == a || owner[c] == b;
+    std::vector<Mesh> united;
+    try {
+      united = welded.glue(in_pair, 1);
+    } catch (const InvalidMesh&) {
+      return false;
+    }
+    if (united.size() != 1) return false;
+    for (const Plane& plane : planes) {
+      if (has_needle_at(united, plane, length_scale)) return false;
+    }
+    for (int k : {a, b}) {
+      const Vec3 d = *own[static_cast<std::size_t>(k)]->build_direction;
+      if (!printable_from(united.front(), d, settings)) continue;
+      auto merged = std::make_shared<Node>();
+      merged->build_direction = d;
+      merged->volume = signed_volume(united.front());
+      merged->mesh = std::move(united.front());
+      own[static_cast<std::size_t>(a)] = std::move(merged);
+      own[static_cast<std::size_t>(b)] = nullptr;
+      for (int& o : owner) o = o == b ? a : o;
+      return true;
+    }
+    return false;
+  };
+  // Pairs that share a cap, tried in order; after a merge the merged part's pairs are tried anew.
+  for (bool merged = true; merged;) {
+    merged = false;
+    std::vector<std::pair<int, int>> pairs;
+    for (std::size_t c = 0; c < owner.size(); ++c) {
+      for (int m : welded.neighbours(c)) {
+        const int a = std::min(owner[c], owner[static_cast<std::size_t>(m)]);
+        const int b = std::max(owner[c], owner[static_cast<std::size_t>(m)]);
+        if (a != b) pairs.emplace_back(a, b);
+      }
+    }
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    for (const auto& [a, b] : pairs) {
+      if (try_merge(a, b)) {
+        merged = true;
+        break;
+      }
+    }
+  }
+  for (std::size_t k = 0; k < members.size(); ++k) leaves[members[k]] = own[k];
+}
+
+}  // namespace
+
+std::vector<NodePtr> merge_interfacing_parts(std::vector<NodePtr> leaves, const SearchSettings& settings) {
+  std::vector<std::pair<const Node*, std::vector<std::size_t>>> by_root;
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    const Node* root = root_of(*leaves[i]);
+    auto it = std::find_if(by_root.begin(), by_root.end(), [&](const auto& r) { return r.first == root; });
+    if (it == by_root.end()) it = by_root.insert(by_root.end(), {root, {}});
+    it->second.push_back(i);
+  }
+  for (const auto& [root, members] : by_root) {
+    if (members.size() >= 2) merge_within(leaves, members, *root, settings);
+  }
+  std::erase(leaves, nullptr);
+  return leaves;
+}
+
+}  // namespace splitprint::core::partition
