@@ -5,6 +5,7 @@ Table 2. The table is rewritten after every run, so an interrupted sweep still r
 
 usage: bench/partition_results.py [--cli PATH] [--models homer,knot,...] [--thetas 135,150,160]
                                   [--seeds 1,2,3] [--modes strict,paper] [--cad] [--timeout S]
+                                  [--search-end budget|backtrack]
                                   [--out docs/RESULTS.md] [--resume [--rerun]]
 Hand-written notes under a "## Notes" heading at the end of OUT are kept when the table is rewritten.
 """
@@ -40,11 +41,12 @@ def paper_table():
     return table
 
 
-def run_one(cli, model, theta, seed, mode, timeout):
+def run_one(cli, model, theta, seed, mode, timeout, search_end):
     out = tempfile.mkdtemp(prefix="partition-bench-")
     target = os.path.join(out, "parts")
     cmd = [cli, "partition", model, "--theta", str(theta), "--out", target, "--size", "150",
-           "--cuts", str(BUDGET.get(theta, 1000)), "--seed", str(seed), "--tolerance", mode]
+           "--cuts", str(BUDGET.get(theta, 1000)), "--seed", str(seed), "--tolerance", mode,
+           "--search-end", search_end]
     start = time.monotonic()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -154,6 +156,8 @@ def main():
     ap.add_argument("--modes", default="strict,paper")
     ap.add_argument("--cad", action="store_true", help="also the models in ../shared/models/cad (at 150°)")
     ap.add_argument("--timeout", type=float, default=900)
+    ap.add_argument("--search-end", default="budget", choices=("budget", "backtrack"),
+                    help="passed to splitprint partition (keep one OUT per choice: runs are keyed without it)")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "RESULTS.md"))
     ap.add_argument("--resume", action="store_true",
                     help="keep the runs recorded in OUT's .json (skip them, merge the tables); "
@@ -193,7 +197,7 @@ def main():
             for seed in a.seeds.split(","):
                 if (name, theta, mode, int(seed)) in done:
                     continue
-                r = run_one(a.cli, path, theta, int(seed), mode, a.timeout)
+                r = run_one(a.cli, path, theta, int(seed), mode, a.timeout, a.search_end)
                 print(f"{name} {theta} {mode} seed {seed}: {r}", flush=True)
                 runs.append(dict(r, model=name, theta=theta, mode=mode, seed=int(seed)))
                 with open(record, "w") as f:

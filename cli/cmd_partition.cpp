@@ -35,6 +35,7 @@ struct PartitionCommand {
   int threads = 0;
   std::string tolerance = "strict";
   std::string ridges = "prefer";
+  std::string search_end = "budget";
   double first_layer = 0.0;
   bool json = false;
 };
@@ -120,6 +121,7 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
                {"best_found_seconds", result.best_found_seconds},
                {"seed", command.seed},
                {"threads", result.threads},
+               {"search_end", command.search_end},
                {"parts_before_post_processing", result.parts_before_post_processing}}}};
   write_text_file(folder / "partition.json", summary.dump(1) + "\n");
 
@@ -150,6 +152,7 @@ void run(const PartitionCommand& command) {
   if (command.tolerance == "paper" && command.ridges != "prefer") {
     throw CommandFailed("--ridges applies to --tolerance strict only (the paper's rule never judges ridges)");
   }
+  options.restart_until_budget = command.search_end == "budget";
   options.theta_crit_deg = command.theta_crit_deg;
   options.cut_budget = command.cuts;
   options.seed = command.seed;
@@ -241,6 +244,12 @@ void add_partition_command(CLI::App& app) {
                   "Strict only: prefer (default: parts free of sharp keels lying nearly flat, else faces and "
                   "vertices only), require (no partition without that) or ignore (faces and vertices only)")
       ->type_name("prefer|require|ignore");
+  sub->add_option("--search-end", command->search_end,
+                  "budget (default: restart the search until the cut budget is spent) or backtrack (one search "
+                  "per thread, ending where it backtracks out of depth 0, as the paper's Algorithm 3: faster, "
+                  "often more parts)")
+      ->check(CLI::IsMember({"budget", "backtrack"}))
+      ->type_name("budget|backtrack");
   sub->add_option("--first-layer", command->first_layer,
                   "Give every part a first layer: islands at least MM thick (2 area / perimeter) 0.1 mm up "
                   "after trimming at most 2 mm of its base; parts on thinner tips are cut (default 0: off; "

@@ -526,6 +526,34 @@ TEST(SearchPiecesAgain, ASearchOfThePieceAloneMakesItTwoParts) {
   EXPECT_GE(stream, 1u);
 }
 
+// Without restarts a thread's search ends where it backtracks out of depth 0, as the paper's does:
+// the same search as the first of the restarting one (same random sequence), so it finds the same
+// partitions up to there, and it leaves most of a large budget unspent.
+TEST(Search, WithoutRestartsEndsWithTheFirstSearch) {
+  // Octopus (150 mm) at 150° takes more than two parts, so no search stops for having reached them.
+  Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  scale_uniform(model, 150.0 / bounding_box(model).extent().maxCoeff());
+  SearchSettings settings = strict_settings(150, model, 300);
+  settings.ctx.tolerance = PrintabilityTolerance::paper(150);
+  settings.ctx.tolerance.length_scale = bounding_box(model).diagonal();
+  settings.cut_budget = 300;
+  auto outcome = [&](bool restart) {
+    settings.restart = restart;
+    Rng rng(7);
+    SearchMonitor monitor;
+    return run_search({make_node(model, std::nullopt, settings)}, settings, rng, monitor);
+  };
+  const SearchOutcome once = outcome(false), restarting = outcome(true);
+  ASSERT_FALSE(once.improvements.empty());
+  EXPECT_LT(once.cuts, 300);
+  EXPECT_GT(restarting.cuts, once.cuts);
+  ASSERT_GE(restarting.improvements.size(), once.improvements.size());
+  for (std::size_t i = 0; i < once.improvements.size(); ++i) {
+    EXPECT_EQ(once.improvements[i].found_at_cut, restarting.improvements[i].found_at_cut);
+    EXPECT_EQ(once.improvements[i].leaves.size(), restarting.improvements[i].leaves.size());
+  }
+}
+
 // The search's phases (the whole model, its pieces alone, the whole again with what is left) share
 // one budget. These models mostly reach their fewest parts early; the pieces' own searches are held
 // to their share in SearchPiecesAgain.ASearchOfThePieceAloneMakesItTwoParts.

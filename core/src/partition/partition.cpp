@@ -247,6 +247,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   base_settings.ctx.tolerance.length_scale = bounding_box(mesh).diagonal();
   base_settings.params = table1_parameters(theta, budget);
   base_settings.bed = options.bed;
+  base_settings.restart = options.restart_until_budget;
 
   PartitionResult result;
   std::uint32_t stream = 0;
@@ -276,7 +277,8 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
     if (best.size() <= fewest_possible) return best;
     best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
-    if (best.size() > fewest_possible && left() >= kLeftoverCuts) {
+    // What the pieces left over goes to the whole model again: another restart, when restarts are on.
+    if (options.restart_until_budget && best.size() > fewest_possible && left() >= kLeftoverCuts) {
       std::chrono::steady_clock::time_point again_when{};
       auto again = partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(),
                                                result, &again_when);

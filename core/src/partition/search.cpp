@@ -207,9 +207,11 @@ class Search {
     }
     // A piece that does not print whole needs at least two parts.
     for (const NodePtr& root : roots) fewest_possible_ += root->printable() ? 1 : 2;
-    // One search ends when it backtracks out of depth 0; restart until the cut budget is spent,
-    // keeping the best partition and its depth bound.
-    while (searching()) recurse(roots, 0);
+    // One search ends when it backtracks out of depth 0; restart until the cut budget is spent
+    // (when asked to), keeping the best partition and its depth bound.
+    do {
+      recurse(roots, 0);
+    } while (settings_.restart && searching());
     outcome_.cuts = cuts_;
     return outcome_;
   }

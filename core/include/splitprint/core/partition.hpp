@@ -54,6 +54,10 @@ struct PartitionOptions {
   RidgeRule ridges = RidgeRule::prefer;  // strict only: the paper's rule never judges ridges
   BuildVolume bed;
   bool post_process = true;      // §4.5 merge and retraction
+  // Algorithm 3's search ends where it backtracks out of depth 0. By default each thread restarts it
+  // until the cut budget is spent; false: one search per thread, ending there, as the paper's (fast,
+  // and often more parts).
+  bool restart_until_budget = true;
   // §4.1's union of the rotations' sub-parts; off, base extraction keeps the largest one's plane.
   bool unite_sub_parts = true;
   // When active, post-processing stands or cuts each part so it has a first layer (first_layer.hpp):
