@@ -5,7 +5,7 @@ Table 2. The table is rewritten after every run, so an interrupted sweep still r
 
 usage: bench/partition_results.py [--cli PATH] [--models homer,knot,...] [--thetas 135,150,160]
                                   [--seeds 1,2,3] [--modes strict,paper] [--cad] [--timeout S]
-                                  [--search-end budget|backtrack]
+                                  [--search-end backtrack|budget]
                                   [--out docs/RESULTS.md] [--resume [--rerun]]
 Hand-written notes under a "## Notes" heading at the end of OUT are kept when the table is rewritten.
 """
@@ -150,13 +150,14 @@ def summary_lines(rows, paper):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cli", default=os.path.join(ROOT, "build", "cli", "splitprint"))
-    ap.add_argument("--models", help="comma-separated names from ../shared/models/paper (default: all)")
+    ap.add_argument("--models", help="comma-separated names from ../shared/models/paper (default: all; "
+                    "--models= with --cad: the CAD models alone)")
     ap.add_argument("--thetas", default="135,150,160")
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--modes", default="strict,paper")
     ap.add_argument("--cad", action="store_true", help="also the models in ../shared/models/cad (at 150°)")
     ap.add_argument("--timeout", type=float, default=900)
-    ap.add_argument("--search-end", default="budget", choices=("budget", "backtrack"),
+    ap.add_argument("--search-end", default="backtrack", choices=("backtrack", "budget"),
                     help="passed to splitprint partition (keep one OUT per choice: runs are keyed without it)")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "RESULTS.md"))
     ap.add_argument("--resume", action="store_true",
@@ -176,7 +177,7 @@ def main():
     if a.rerun and not a.resume:
         ap.error("--rerun needs --resume")
     paper = paper_table()
-    names = a.models.split(",") if a.models else sorted(paper)
+    names = [n for n in a.models.split(",") if n] if a.models is not None else sorted(paper)
     jobs = [(os.path.join(SHARED, "models", "paper", n + ".obj"), n, int(t)) for t in a.thetas.split(",") for n in names]
     if a.cad:
         cad = os.path.join(SHARED, "models", "cad")

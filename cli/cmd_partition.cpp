@@ -35,7 +35,7 @@ struct PartitionCommand {
   int threads = 0;
   std::string tolerance = "strict";
   std::string ridges = "prefer";
-  std::string search_end = "budget";
+  std::string search_end = "backtrack";
   double first_layer = 0.0;
   bool json = false;
 };
@@ -245,9 +245,9 @@ void add_partition_command(CLI::App& app) {
                   "vertices only), require (no partition without that) or ignore (faces and vertices only)")
       ->type_name("prefer|require|ignore");
   sub->add_option("--search-end", command->search_end,
-                  "budget (default: restart the search until the cut budget is spent) or backtrack (one search "
-                  "per thread, ending where it backtracks out of depth 0, as the paper's Algorithm 3: faster, "
-                  "often more parts)")
+                  "backtrack (default: one search per thread, ending where it backtracks out of depth 0, as the "
+                  "paper's Algorithm 3, then searches of the pieces with the cuts left) or budget (restart the "
+                  "search until the cut budget is spent: slower)")
       ->check(CLI::IsMember({"budget", "backtrack"}))
       ->type_name("budget|backtrack");
   sub->add_option("--first-layer", command->first_layer,

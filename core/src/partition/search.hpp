@@ -53,7 +53,7 @@ struct SearchSettings {
   SearchParameters params;
   BuildVolume bed;
   int cut_budget = 1000;  // this thread's share
-  bool restart = true;    // restart the search until the budget is spent (else one search)
+  bool restart = false;   // restart the search until the budget is spent (else one search)
 };
 
 // Counters the threads publish and the controlling thread reads.

@@ -54,10 +54,11 @@ struct PartitionOptions {
   RidgeRule ridges = RidgeRule::prefer;  // strict only: the paper's rule never judges ridges
   BuildVolume bed;
   bool post_process = true;      // §4.5 merge and retraction
-  // Algorithm 3's search ends where it backtracks out of depth 0. By default each thread restarts it
-  // until the cut budget is spent; false: one search per thread, ending there, as the paper's (fast,
-  // and often more parts).
-  bool restart_until_budget = true;
+  // Algorithm 3's search ends where it backtracks out of depth 0 (or at the budget), as the paper's:
+  // one search per thread, then the pieces' own searches with the cuts left. True: each thread
+  // restarts it until the cut budget is spent, and what the pieces leave goes to the whole model
+  // again (slower; over docs/RESULTS.md's runs no fewer parts).
+  bool restart_until_budget = false;
   // §4.1's union of the rotations' sub-parts; off, base extraction keeps the largest one's plane.
   bool unite_sub_parts = true;
   // When active, post-processing stands or cuts each part so it has a first layer (first_layer.hpp):
