@@ -42,15 +42,6 @@ std::vector<Plane> cutting_planes(const std::vector<NodePtr>& leaves) {
   return planes;
 }
 
-double surface_distance_squared(const Vec3& p, const Mesh& mesh) {
-  double d2 = std::numeric_limits<double>::infinity();
-  for (auto f : mesh.faces()) {
-    const auto [a, b, c] = triangle_corners(mesh, f);
-    d2 = std::min(d2, point_triangle_distance_squared(p, a, b, c));
-  }
-  return d2;
-}
-
 // Which leaf each cell lies in, or empty when some cell fits none. A cell with a piece of the
 // input's surface belongs to the leaf whose surface holds the centre of its largest such triangle
 // (off every plane, so inside one leaf's patch); a cell bounded by planes alone is convex and

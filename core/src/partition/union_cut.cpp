@@ -37,12 +37,19 @@ struct BitsHash {
 
 }  // namespace
 
-double distance_to_cell(const Vec3& p, const Mesh& mesh) {
-  double solid_angle = 0.0;
+double surface_distance_squared(const Vec3& p, const Mesh& mesh) {
   double d2 = std::numeric_limits<double>::infinity();
   for (auto f : mesh.faces()) {
     const auto [a, b, c] = triangle_corners(mesh, f);
     d2 = std::min(d2, point_triangle_distance_squared(p, a, b, c));
+  }
+  return d2;
+}
+
+double distance_to_cell(const Vec3& p, const Mesh& mesh) {
+  double solid_angle = 0.0;
+  for (auto f : mesh.faces()) {
+    const auto [a, b, c] = triangle_corners(mesh, f);
     // Van Oosterom and Strackee's formula for the triangle's solid angle seen from p.
     const Vec3 u = a - p, v = b - p, w = c - p;
     const double lu = u.norm(), lv = v.norm(), lw = w.norm();
@@ -50,7 +57,7 @@ double distance_to_cell(const Vec3& p, const Mesh& mesh) {
     const double denominator = lu * lv * lw + u.dot(v) * lw + v.dot(w) * lu + w.dot(u) * lv;
     solid_angle += 2.0 * std::atan2(numerator, denominator);
   }
-  return solid_angle > 2.0 * std::numbers::pi ? 0.0 : std::sqrt(d2);
+  return solid_angle > 2.0 * std::numbers::pi ? 0.0 : std::sqrt(surface_distance_squared(p, mesh));
 }
 
 WeldedCells::WeldedCells(const CellComplex& complex) {

@@ -63,6 +63,8 @@ class WeldedCells {
   std::vector<std::vector<int>> neighbours_;
 };
 
+// Squared distance from p to the nearest of the mesh's triangles.
+double surface_distance_squared(const Vec3& p, const Mesh& mesh);
 // 0 when p is inside the closed mesh (its winding number about p is 1), else p's distance to its
 // surface.
 double distance_to_cell(const Vec3& p, const Mesh& mesh);
