@@ -323,8 +323,15 @@ TEST(Partition, AJackIsCutIntoPrintableParts) {
   options.threads = 2;
   const PartitionResult result = partition_mesh(j, options);
   expect_valid_partition(j, result, 135, options.bed);
-  EXPECT_GE(result.parts.size(), 2u);
+  ASSERT_GE(result.parts.size(), 1u);
   EXPECT_LE(result.parts.size(), 4u);
+  // Whole, the jack prints only along a body diagonal, standing on the corners of three bar ends
+  // at once: no direction the direction search tries, but merging the parts finds it.
+  if (result.parts.size() == 1u) {
+    for (int axis = 0; axis < 3; ++axis) {
+      EXPECT_NEAR(std::abs(result.parts[0].build_direction[axis]), 1.0 / std::sqrt(3.0), 1e-9);
+    }
+  }
 }
 
 TEST(Partition, AnLPrintsWholeLyingOnItsSide) {
@@ -513,8 +520,11 @@ TEST(SearchPiecesAgain, ASearchOfThePieceAloneMakesItTwoParts) {
   options.threads = 2;
   PartitionResult result;
   std::uint32_t stream = 0;
-  const std::vector<NodePtr> leaves = search_pieces_again(t.leaves, options, settings, 300, stream, result);
+  const FoundPartition found =
+      search_pieces_again({t.leaves, static_cast<int>(t.leaves.size())}, options, settings, 300, stream, result);
+  const std::vector<NodePtr>& leaves = found.leaves;
   ASSERT_EQ(leaves.size(), 2u);
+  EXPECT_EQ(found.parts, 2);
   double volume = 0.0;
   for (const auto& leaf : leaves) {
     EXPECT_TRUE(leaf->printable());
@@ -550,7 +560,7 @@ TEST(Search, WithoutRestartsEndsWithTheFirstSearch) {
   ASSERT_GE(restarting.improvements.size(), once.improvements.size());
   for (std::size_t i = 0; i < once.improvements.size(); ++i) {
     EXPECT_EQ(once.improvements[i].found_at_cut, restarting.improvements[i].found_at_cut);
-    EXPECT_EQ(once.improvements[i].leaves.size(), restarting.improvements[i].leaves.size());
+    EXPECT_EQ(once.improvements[i].partition.parts, restarting.improvements[i].partition.parts);
   }
 }
 

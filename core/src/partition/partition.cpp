@@ -248,6 +248,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   base_settings.params = table1_parameters(theta, budget);
   base_settings.bed = options.bed;
   base_settings.restart = options.restart_until_budget;
+  base_settings.count_merged_parts = options.post_process;
 
   PartitionResult result;
   std::uint32_t stream = 0;
@@ -267,40 +268,41 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
       };
     };
     const int reserve = static_cast<int>(kPieceSearchShare * budget);
-    std::vector<partition::NodePtr> best = partition::search_partition(
+    partition::FoundPartition best = partition::search_partition(
         roots, options, base_settings, budget - reserve, stream++, progress_from_here(), result, &best_when);
     if (best.empty()) {  // nothing yet: the pieces' share goes to the whole model
       return partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(), result,
                                          &best_when);
     }
-    std::size_t fewest_possible = 0;  // a piece that does not print whole makes two parts at least
+    int fewest_possible = 0;  // a piece that does not print whole makes two parts at least
     for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
-    if (best.size() <= fewest_possible) return best;
+    if (best.parts <= fewest_possible) return best;
     best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
     // What the pieces left over goes to the whole model again: another restart, when restarts are on.
-    if (options.restart_until_budget && best.size() > fewest_possible && left() >= kLeftoverCuts) {
+    if (options.restart_until_budget && best.parts > fewest_possible && left() >= kLeftoverCuts) {
       std::chrono::steady_clock::time_point again_when{};
       auto again = partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(),
                                                result, &again_when);
-      if (!again.empty() && again.size() < best.size()) {
+      if (!again.empty() && again.parts < best.parts) {
         best = std::move(again);
         best_when = again_when;
       }
     }
     return best;
   };
-  std::vector<partition::NodePtr> best = search("");
-  if (best.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
+  partition::FoundPartition found = search("");
+  if (found.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
     base_settings.ctx.tolerance.check_ridges = false;
     const int cuts_judging_ridges = result.cuts;
-    best = search("none free of ridges; faces and vertices only, ");
+    found = search("none free of ridges; faces and vertices only, ");
     result.ridge_fallback_cuts = result.cuts - cuts_judging_ridges;
   }
   result.ridges_judged = base_settings.ctx.tolerance.check_ridges;
-  if (best.empty()) {
+  if (found.empty()) {
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
   }
+  std::vector<partition::NodePtr> best = std::move(found.leaves);
   result.parts_before_post_processing = static_cast<int>(best.size());
   result.best_found_seconds = std::chrono::duration<double>(best_when - start).count();
   if (options.post_process) {

@@ -202,7 +202,8 @@ class Search {
 
   SearchOutcome run(const std::vector<NodePtr>& roots) {
     if (std::all_of(roots.begin(), roots.end(), [](const NodePtr& n) { return n->printable(); })) {
-      outcome_.improvements.push_back({0, roots, std::chrono::steady_clock::now()});
+      outcome_.improvements.push_back(
+          {0, {roots, static_cast<int>(roots.size())}, std::chrono::steady_clock::now()});
       return outcome_;
     }
     // A piece that does not print whole needs at least two parts.
@@ -246,13 +247,14 @@ class Search {
         }
         next.insert(next.end(), pieces.begin(), pieces.end());
         if (std::all_of(next.begin(), next.end(), [](const NodePtr& n) { return n->printable(); })) {
-          if (outcome_.improvements.empty() || next.size() < outcome_.improvements.back().leaves.size()) {
-            outcome_.improvements.push_back({cuts_, next, std::chrono::steady_clock::now()});
+          const int parts = count_parts(next);
+          if (outcome_.improvements.empty() || parts < outcome_.improvements.back().partition.parts) {
+            outcome_.improvements.push_back({cuts_, {next, parts}, std::chrono::steady_clock::now()});
             // The paper then searches only shallower levels; searching the best's own level too
             // finds partitions that need as many cuts but make fewer parts.
             max_depth_ = depth + 1;
-            publish_best(static_cast<int>(next.size()));
-            if (static_cast<int>(next.size()) <= fewest_possible_) {
+            publish_best(parts);
+            if (parts <= fewest_possible_) {
               int stop = monitor_.stop_at_cut.load();
               while (cuts_ < stop && !monitor_.stop_at_cut.compare_exchange_weak(stop, cuts_)) {
               }
@@ -314,6 +316,19 @@ class Search {
       }
     }
     return proposal ? *proposal : random_plane(part.mesh, rng_);
+  }
+
+  // The parts a complete partition makes. Merges are counted where they could make it the best:
+  // merging takes up to a tenth of a second and seldom saves more than three parts.
+  int count_parts(const std::vector<NodePtr>& leaves) const {
+    constexpr std::size_t kMergeSavings = 3;
+    const std::size_t cut = leaves.size();
+    if (!settings_.count_merged_parts || static_cast<int>(cut) <= fewest_possible_) return static_cast<int>(cut);
+    if (!outcome_.improvements.empty() &&
+        cut >= static_cast<std::size_t>(outcome_.improvements.back().partition.parts) + kMergeSavings) {
+      return static_cast<int>(cut);
+    }
+    return static_cast<int>(merged_leaves(leaves, settings_).size());
   }
 
   bool searching() const {
@@ -557,10 +572,10 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
   return search.run(roots);
 }
 
-std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
-                                      const SearchSettings& base_settings, int budget, std::uint32_t stream,
-                                      const ProgressCallback& progress, PartitionResult& result,
-                                      std::chrono::steady_clock::time_point* found_when) {
+FoundPartition search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
+                                const SearchSettings& base_settings, int budget, std::uint32_t stream,
+                                const ProgressCallback& progress, PartitionResult& result,
+                                std::chrono::steady_clock::time_point* found_when) {
   const int threads = std::max(
       1, options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   SearchMonitor monitor;
@@ -613,7 +628,7 @@ std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const P
   }
   // Fewest parts among what each thread had found by the common stopping point; ties go to the
   // earliest found, then to the first thread.
-  std::vector<NodePtr> best;
+  FoundPartition best;
   int best_found_at = 0;
   std::chrono::steady_clock::time_point best_when{};
   const int stop_at = monitor.stop_at_cut.load();
@@ -622,9 +637,9 @@ std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const P
     result.cuts += std::min(outcome.cuts, stop_at);
     const auto* found = outcome.best_within(stop_at);
     if (found == nullptr) continue;
-    if (best.empty() || found->leaves.size() < best.size() ||
-        (found->leaves.size() == best.size() && found->found_at_cut < best_found_at)) {
-      best = found->leaves;
+    if (best.empty() || found->partition.parts < best.parts ||
+        (found->partition.parts == best.parts && found->found_at_cut < best_found_at)) {
+      best = found->partition;
       best_found_at = found->found_at_cut;
       best_when = found->found_when;
     }
@@ -654,10 +669,13 @@ std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& le
   return pieces;
 }
 
-std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const PartitionOptions& options,
-                                         const SearchSettings& settings, int budget, std::uint32_t& stream,
-                                         PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
+FoundPartition search_pieces_again(FoundPartition partition, const PartitionOptions& options,
+                                   const SearchSettings& settings, int budget, std::uint32_t& stream,
+                                   PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
   const double total = result.cuts + budget;  // progress counts the whole budget
+  SearchSettings piece_settings = settings;
+  piece_settings.count_merged_parts = false;
+  std::vector<NodePtr>& leaves = partition.leaves;
   for (bool improved = true; improved && budget > 0;) {
     improved = false;
     const auto pieces = split_pieces(leaves);
@@ -676,26 +694,38 @@ std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const Part
         };
       }
       std::chrono::steady_clock::time_point when{};
-      const auto found = search_partition({pieces[k].first}, options, settings, share, stream++, progress, result, &when);
+      const FoundPartition found =
+          search_partition({pieces[k].first}, options, piece_settings, share, stream++, progress, result, &when);
       budget -= result.cuts - cuts_before;
-      if (found.empty() || found.size() >= parts) continue;
+      if (found.empty() || found.leaves.size() >= parts) continue;
+      std::vector<NodePtr> replaced = leaves;
+      std::erase_if(replaced, inside);
+      replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
+      const int replaced_parts = settings.count_merged_parts ? static_cast<int>(merged_leaves(replaced, settings).size())
+                                                             : static_cast<int>(replaced.size());
+      if (replaced_parts >= partition.parts) continue;  // the piece's fewer parts undid a merge
       if (improved_when) *improved_when = when;
-      std::erase_if(leaves, inside);
-      leaves.insert(leaves.end(), found.begin(), found.end());
+      leaves = std::move(replaced);
+      partition.parts = replaced_parts;
       improved = true;
     }
   }
-  return leaves;
+  return partition;
+}
+
+std::vector<NodePtr> merged_leaves(std::vector<NodePtr> leaves, const SearchSettings& settings) {
+  while (merge_once(leaves, settings)) {
+  }
+  return merge_interfacing_parts(std::move(leaves), settings);
 }
 
 std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
                                   int& cuts_done) {
-  while (merge_once(leaves, settings)) {
-  }
+  // Merging first makes the parts the search counted (SearchSettings::count_merged_parts).
+  leaves = merged_leaves(std::move(leaves), settings);
   std::vector<std::pair<const Node*, int>> done;
   while (retract_once(leaves, settings, retraction, done, cuts_done)) {
   }
-  leaves = merge_interfacing_parts(std::move(leaves), settings);
   for (NodePtr& leaf : leaves) leaf = settle_on_broadest_base(leaf, settings);
   return leaves;
 }

@@ -54,6 +54,18 @@ struct SearchSettings {
   BuildVolume bed;
   int cut_budget = 1000;  // this thread's share
   bool restart = false;   // restart the search until the budget is spent (else one search)
+  // Count a partition's parts as §4.5's merges leave them (merged_leaves), not as cut: merging
+  // can make a partition of more pieces the one with fewer parts. Only where the leaves are the
+  // whole of their input pieces (a piece searched alone cannot merge with the rest).
+  bool count_merged_parts = false;
+};
+
+// A partition found: the leaves as cut, and how many parts they make (after merging, where the
+// search counted merges; else leaves.size()).
+struct FoundPartition {
+  std::vector<NodePtr> leaves;
+  int parts = 0;
+  bool empty() const { return leaves.empty(); }
 };
 
 // Counters the threads publish and the controlling thread reads.
@@ -71,7 +83,7 @@ struct SearchMonitor {
 struct SearchOutcome {
   struct Improvement {
     int found_at_cut = 0;
-    std::vector<NodePtr> leaves;
+    FoundPartition partition;
     std::chrono::steady_clock::time_point found_when{};
   };
   std::vector<Improvement> improvements;  // fewer parts each time
@@ -92,15 +104,15 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
                          SearchMonitor& monitor);
 
 // run_search on `roots` over `budget` cuts in options.threads threads (each with its own copies of
-// the roots), stopping all of them where one reached the fewest parts possible: the fewest-part
-// partition found (empty if none), ties to the earliest. `stream` keeps different searches' random
+// the roots), stopping all of them where one reached the fewest parts possible: the partition of
+// fewest parts found (empty if none), ties to the earliest. `stream` keeps different searches' random
 // sequences apart (0: the whole model's first search). Adds the cuts made to result.cuts and sets
 // result.threads; throws Cancelled when options.progress asks to stop. `found_when`, if given, is
 // set to when the returned partition was found.
-std::vector<NodePtr> search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
-                                      const SearchSettings& settings, int budget, std::uint32_t stream,
-                                      const ProgressCallback& progress, PartitionResult& result,
-                                      std::chrono::steady_clock::time_point* found_when = nullptr);
+FoundPartition search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
+                                const SearchSettings& settings, int budget, std::uint32_t stream,
+                                const ProgressCallback& progress, PartitionResult& result,
+                                std::chrono::steady_clock::time_point* found_when = nullptr);
 
 // Pieces of the cut tree, other than the input's own components, that `leaves` split into at least
 // three parts: each with its leaf count, fewest first (ties: larger volume first).
@@ -108,18 +120,22 @@ std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& le
 
 // Searches each of split_pieces again, alone, sharing `budget` cuts (the whole model's search
 // spread its cuts over every piece at once): a piece that a new search splits into fewer parts has
-// its leaves replaced, and the pieces are visited again while that helps and cuts remain. Each
-// search takes the next `stream` (and moves it on). `improved_when`, if given, is set to when the
-// last replacement's partition was found (left alone when nothing is replaced).
-std::vector<NodePtr> search_pieces_again(std::vector<NodePtr> leaves, const PartitionOptions& options,
-                                         const SearchSettings& settings, int budget, std::uint32_t& stream,
-                                         PartitionResult& result,
-                                         std::chrono::steady_clock::time_point* improved_when = nullptr);
+// its leaves replaced when the whole partition then makes fewer parts (merges counted as
+// settings.count_merged_parts asks), and the pieces are visited again while that helps and cuts
+// remain. Each search takes the next `stream` (and moves it on). `improved_when`, if given, is set
+// to when the last replacement's partition was found (left alone when nothing is replaced).
+FoundPartition search_pieces_again(FoundPartition partition, const PartitionOptions& options,
+                                   const SearchSettings& settings, int budget, std::uint32_t& stream,
+                                   PartitionResult& result,
+                                   std::chrono::steady_clock::time_point* improved_when = nullptr);
 
-// §4.5: replaces sibling leaves by their parent where the parent prints from one of their
-// directions, and moves extracted pieces' cut planes back by `retraction` where every resulting
-// piece still prints; then merges other interfacing leaves (merge_interfacing_parts) and stands each leaf on its broadest flat region it prints from, when that is
-// broader than what it rests on. Returns the new leaves and adds the cuts made to `cuts_done`.
+// §4.5's merges: sibling leaves replaced by their parent where the parent prints from one of their
+// directions, then other interfacing leaves merged (merge_interfacing_parts).
+std::vector<NodePtr> merged_leaves(std::vector<NodePtr> leaves, const SearchSettings& settings);
+
+// §4.5: merged_leaves, then extracted pieces' cut planes moved back by `retraction` where every
+// resulting piece still prints, and each leaf stood on its broadest flat region it prints from, when
+// that is broader than what it rests on. Returns the new leaves and adds the cuts made to `cuts_done`.
 std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
                                   int& cuts_done);
 
