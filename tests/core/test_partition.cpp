@@ -323,15 +323,10 @@ TEST(Partition, AJackIsCutIntoPrintableParts) {
   options.threads = 2;
   const PartitionResult result = partition_mesh(j, options);
   expect_valid_partition(j, result, 135, options.bed);
-  ASSERT_GE(result.parts.size(), 1u);
+  // Whole, it prints only along a body diagonal, balanced on the corners of three bar ends, which
+  // the direction search does not try and the merges must not bring back.
+  EXPECT_GE(result.parts.size(), 2u);
   EXPECT_LE(result.parts.size(), 4u);
-  // Whole, the jack prints only along a body diagonal, standing on the corners of three bar ends
-  // at once: no direction the direction search tries, but merging the parts finds it.
-  if (result.parts.size() == 1u) {
-    for (int axis = 0; axis < 3; ++axis) {
-      EXPECT_NEAR(std::abs(result.parts[0].build_direction[axis]), 1.0 / std::sqrt(3.0), 1e-9);
-    }
-  }
 }
 
 TEST(Partition, AnLPrintsWholeLyingOnItsSide) {

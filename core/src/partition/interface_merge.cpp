@@ -116,6 +116,8 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
   auto try_merge = [&](int a, int b) {
     std::vector<char> in_pair(owner.size(), 0);
     for (std::size_t c = 0; c < owner.size(); ++c) in_pair[c] = owner[c] == a || owner[c] == b;
+    // Never the whole input piece again (see merge_once in search.cpp).
+    if (std::all_of(in_pair.begin(), in_pair.end(), [](char in) { return in != 0; })) return false;
     std::vector<Mesh> united;
     try {
       united = welded.glue(in_pair, 1);

@@ -378,10 +378,12 @@ std::vector<NodePtr> replace(const std::vector<NodePtr>& leaves, const std::vect
 }
 
 // One merge: the first complete sibling group whose parent prints from one of its members' directions.
+// An input piece is never made whole again: the direction search found no way to print it, and a
+// way it missed balances the piece on points (a jack on the corners of three bar ends).
 bool merge_once(std::vector<NodePtr>& leaves, const SearchSettings& settings) {
   for (const auto& group : sibling_groups(leaves)) {
     const NodePtr& parent = leaves[group.front()]->parent;
-    if (static_cast<int>(group.size()) != leaves[group.front()]->sibling_count) continue;
+    if (!parent->parent || static_cast<int>(group.size()) != leaves[group.front()]->sibling_count) continue;
     for (std::size_t i : group) {
       const Vec3 d = *leaves[i]->build_direction;
       if (printable_from(parent->mesh, d, settings)) {
