@@ -534,14 +534,25 @@ TEST(SearchPiecesAgain, ASearchOfThePieceAloneMakesItTwoParts) {
 // Without restarts a thread's search ends where it backtracks out of depth 0, as the paper's does:
 // the same search as the first of the restarting one (same random sequence), so it finds the same
 // partitions up to there, and it leaves most of a large budget unspent.
-TEST(Search, WithoutRestartsEndsWithTheFirstSearch) {
-  // Octopus (150 mm) at 150° takes more than two parts, so no search stops for having reached them.
+// Octopus (150 mm) at 150° with the paper's tolerance takes more than two parts, so no search stops
+// for having reached them.
+Mesh octopus_150mm() {
   Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
   scale_uniform(model, 150.0 / bounding_box(model).extent().maxCoeff());
-  SearchSettings settings = strict_settings(150, model, 300);
+  return model;
+}
+
+SearchSettings paper_settings_150(const Mesh& model, int budget) {
+  SearchSettings settings = strict_settings(150, model, budget);
   settings.ctx.tolerance = PrintabilityTolerance::paper(150);
   settings.ctx.tolerance.length_scale = bounding_box(model).diagonal();
-  settings.cut_budget = 300;
+  settings.cut_budget = budget;
+  return settings;
+}
+
+TEST(Search, WithoutRestartsEndsWithTheFirstSearch) {
+  const Mesh model = octopus_150mm();
+  SearchSettings settings = paper_settings_150(model, 300);
   auto outcome = [&](bool restart) {
     settings.restart = restart;
     Rng rng(7);
@@ -557,6 +568,34 @@ TEST(Search, WithoutRestartsEndsWithTheFirstSearch) {
     EXPECT_EQ(once.improvements[i].found_at_cut, restarting.improvements[i].found_at_cut);
     EXPECT_EQ(once.improvements[i].partition.parts, restarting.improvements[i].partition.parts);
   }
+}
+
+// Counting merges, the search keeps partitions by the parts §4.5's merges leave: each improvement's
+// count is what merged_leaves makes of its leaves, some of them merge, and post-processing writes
+// as many parts as the search counted.
+TEST(Search, CountsThePartsThatMergesLeave) {
+  const Mesh model = octopus_150mm();
+  SearchSettings settings = paper_settings_150(model, 300);
+  settings.count_merged_parts = true;
+  Rng rng(7);
+  SearchMonitor monitor;
+  const SearchOutcome outcome = run_search({make_node(model, std::nullopt, settings)}, settings, rng, monitor);
+  ASSERT_FALSE(outcome.improvements.empty());
+  bool merged_some = false;
+  std::size_t previous = std::numeric_limits<std::size_t>::max();
+  for (const auto& improvement : outcome.improvements) {
+    const FoundPartition& found = improvement.partition;
+    const auto parts = static_cast<std::size_t>(found.parts);
+    EXPECT_LT(parts, previous);
+    previous = parts;
+    EXPECT_EQ(parts, merged_leaves(found.leaves, settings).size());
+    merged_some = merged_some || parts < found.leaves.size();
+  }
+  EXPECT_TRUE(merged_some);
+  int cuts = 0;
+  const auto written = post_process(outcome.improvements.back().partition.leaves, settings, 2.0, cuts);
+  EXPECT_EQ(written.size(), previous);
+  for (const auto& leaf : written) EXPECT_TRUE(leaf->printable());
 }
 
 // The search's phases (the whole model, its pieces alone, the whole again with what is left) share
