@@ -134,7 +134,9 @@ INSTANTIATE_TEST_SUITE_P(Shared, PartitionModels,
                                            ModelCase{"cad/iron1.obj", 150, 200},
                                            // ridges in every partition within the budget: prefer falls back
                                            ModelCase{"cad/casting.obj", 150, 200, 0.0, "prefer", true},
-                                           ModelCase{"cad/bracket.stl", 150, 200, 0.0, "ignore"}));
+                                           ModelCase{"cad/bracket.stl", 150, 200, 0.0, "ignore"},
+                                           // nothing within d_max = 15: the pieces' share searches deeper
+                                           ModelCase{"paper/knot.obj", 135, 3000, 0.0, "ignore"}));
 
 // Without the fallback, a model whose every partition has ridges gets none: a clear error, exit 4,
 // and nothing written.

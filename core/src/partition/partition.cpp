@@ -31,6 +31,8 @@ constexpr double kRetractionMm = 2.0;
 // (search_pieces_again). At 135° (fertility, helix, octopus, sculpture; 11 runs, seeds 1-3) 0.3 and
 // 0.5 found the same parts on 10; octopus seed 3 made 10 parts at 0.3 and 9 at 0.5.
 constexpr double kPieceSearchShare = 0.3;
+// How much deeper than d_max a last resort searches (partition_mesh).
+constexpr int kDeeperSearchFactor = 2;
 // Fewer cuts than this left over after the pieces' searches are not worth another whole search.
 constexpr int kLeftoverCuts = 50;
 // The search judges pieces this much stricter than θcrit: its rotations put limiting faces exactly
@@ -256,7 +258,11 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   std::chrono::steady_clock::time_point best_when = start;  // when the partition kept was found
   // The search proper, over `budget` cuts: the whole model (a share kept back for its pieces), then
   // each piece of what it found alone, then what the pieces left over to the whole model again.
-  auto search = [&](const std::string& stage_prefix) {
+  // The last search the rule allows spends the pieces' share deeper when it found nothing within
+  // Table 1's depth bound: with the 3k row's parameters at 135°, no strict partition of the knot
+  // ends within 15 levels, and twice as deep 23-34 parts do. The ridge-free search does not go
+  // deeper: there it made siga_cube 39 parts free of ridges where the fallback makes 16.
+  auto search = [&](const std::string& stage_prefix, bool last_resort) {
     roots = judged_components(mesh, options, base_settings);
     const int start_cuts = result.cuts;
     auto left = [&] { return budget - (result.cuts - start_cuts); };
@@ -271,7 +277,9 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     partition::FoundPartition best = partition::search_partition(
         roots, options, base_settings, budget - reserve, stream++, progress_from_here(), result, &best_when);
     if (best.empty()) {  // nothing yet: the pieces' share goes to the whole model
-      return partition::search_partition(roots, options, base_settings, left(), stream++, progress_from_here(), result,
+      partition::SearchSettings settings = base_settings;
+      if (last_resort) settings.params.max_depth *= kDeeperSearchFactor;
+      return partition::search_partition(roots, options, settings, left(), stream++, progress_from_here(), result,
                                          &best_when);
     }
     int fewest_possible = 0;  // a piece that does not print whole makes two parts at least
@@ -290,11 +298,12 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     }
     return best;
   };
-  partition::FoundPartition found = search("");
-  if (found.empty() && base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer) {
+  const bool ridge_fallback = base_settings.ctx.tolerance.check_ridges && options.ridges == RidgeRule::prefer;
+  partition::FoundPartition found = search("", !ridge_fallback);
+  if (found.empty() && ridge_fallback) {
     base_settings.ctx.tolerance.check_ridges = false;
     const int cuts_judging_ridges = result.cuts;
-    found = search("none free of ridges; faces and vertices only, ");
+    found = search("none free of ridges; faces and vertices only, ", true);
     result.ridge_fallback_cuts = result.cuts - cuts_judging_ridges;
   }
   result.ridges_judged = base_settings.ctx.tolerance.check_ridges;
