@@ -408,15 +408,19 @@ TEST(PostProcess, APartOnACornerIsStoodOnItsBroadestFace) {
 }
 
 // A column under a slab with a knob on its far end, cut across the column (z = 5), then the rest
-// across the slab (x = 15). The foot and the left piece are no siblings, yet they interface and
-// their union prints upside down; the two pieces of the second cut do not print as one from either
-// direction, nor does the whole, so the sibling merge finds nothing.
-TEST(MergeInterfacingParts, MergesPartsOfDifferentCutsThatPrintTogether) {
-  const Mesh gamma = extruded_bitmap({"  #", "###", "#  "}, 10, 10);
+// across the slab (x = 15): the foot, and the left and right pieces of the upper part.
+struct GammaCuts {
   SearchSettings settings;
-  settings.ctx = context(150, 30);
+  Mesh gamma;
+  NodePtr foot, upper, left, right;
+};
+
+GammaCuts gamma_cuts() {
+  GammaCuts g;
+  g.gamma = extruded_bitmap({"  #", "###", "#  "}, 10, 10);
+  g.settings.ctx = context(150, 30);
   auto root = std::make_shared<Node>();
-  root->mesh = gamma;
+  root->mesh = g.gamma;
   auto child = [&](Mesh mesh, const NodePtr& parent, const Plane& cut, int cut_id, std::optional<Vec3> direction) {
     auto node = std::make_shared<Node>();
     node->mesh = std::move(mesh);
@@ -425,41 +429,69 @@ TEST(MergeInterfacingParts, MergesPartsOfDifferentCutsThatPrintTogether) {
     node->cut_id = cut_id;
     node->sibling_count = 2;
     if (direction) {
-      EXPECT_TRUE(printable_from(node->mesh, *direction, settings));
+      EXPECT_TRUE(printable_from(node->mesh, *direction, g.settings));
       node->build_direction = direction;
     }
     return node;
   };
   const Plane across_column{Vec3::UnitZ(), 5.0}, across_slab{Vec3::UnitX(), 15.0};
-  CutResult first = plane_cut(gamma, across_column);
-  ASSERT_EQ(first.below.size(), 1u);
-  ASSERT_EQ(first.above.size(), 1u);
-  const NodePtr foot = child(first.below[0], root, across_column, 0, Vec3::UnitZ());
-  const NodePtr upper = child(first.above[0], root, across_column, 0, std::nullopt);
-  CutResult second = plane_cut(upper->mesh, across_slab);
-  ASSERT_EQ(second.below.size(), 1u);
-  ASSERT_EQ(second.above.size(), 1u);
-  const NodePtr left = child(second.below[0], upper, across_slab, 1, -Vec3::UnitZ());
-  const NodePtr right = child(second.above[0], upper, across_slab, 1, Vec3::UnitZ());
+  CutResult first = plane_cut(g.gamma, across_column);
+  EXPECT_EQ(first.below.size(), 1u);
+  EXPECT_EQ(first.above.size(), 1u);
+  g.foot = child(first.below.at(0), root, across_column, 0, Vec3::UnitZ());
+  g.upper = child(first.above.at(0), root, across_column, 0, std::nullopt);
+  CutResult second = plane_cut(g.upper->mesh, across_slab);
+  EXPECT_EQ(second.below.size(), 1u);
+  EXPECT_EQ(second.above.size(), 1u);
+  g.left = child(second.below.at(0), g.upper, across_slab, 1, -Vec3::UnitZ());
+  g.right = child(second.above.at(0), g.upper, across_slab, 1, Vec3::UnitZ());
+  return g;
+}
+
+// The foot and the left piece are no siblings, yet they interface and their union prints upside
+// down; the two pieces of the second cut do not print as one from either direction, nor does the
+// whole, so the sibling merge finds nothing. Foot and left merge first, and then the rest would be
+// the whole input again.
+TEST(MergeInterfacingParts, MergesPartsOfDifferentCutsThatPrintTogether) {
+  const GammaCuts g = gamma_cuts();
   for (const Vec3& d : std::array<Vec3, 2>{Vec3::UnitZ(), -Vec3::UnitZ()}) {
-    EXPECT_FALSE(printable_from(upper->mesh, d, settings));
-    EXPECT_FALSE(printable_from(gamma, d, settings));
+    EXPECT_FALSE(printable_from(g.upper->mesh, d, g.settings));
+    EXPECT_FALSE(printable_from(g.gamma, d, g.settings));
   }
 
-  const std::vector<NodePtr> merged = merge_interfacing_parts({foot, left, right}, settings);
+  const std::vector<NodePtr> merged = merge_interfacing_parts({g.foot, g.left, g.right}, g.settings);
   ASSERT_EQ(merged.size(), 2u);
-  EXPECT_EQ(merged[1], right);
+  EXPECT_EQ(merged[1], g.right);
   const Mesh& united = merged[0]->mesh;
   test::expect_closed_part(united);
-  EXPECT_NEAR(signed_volume(united), signed_volume(foot->mesh) + signed_volume(left->mesh), 1e-9);
+  EXPECT_NEAR(signed_volume(united), signed_volume(g.foot->mesh) + signed_volume(g.left->mesh), 1e-9);
   const BoundingBox b = bounding_box(united);
   EXPECT_NEAR(b.max.x(), 15.0, 1e-9);
   EXPECT_NEAR(b.min.z(), 0.0, 1e-9);
   EXPECT_NEAR(b.max.z(), 20.0, 1e-9);
   ASSERT_TRUE(merged[0]->build_direction);
   EXPECT_TRUE(merged[0]->build_direction->isApprox(-Vec3::UnitZ()));
-  EXPECT_TRUE(printable_from(united, -Vec3::UnitZ(), settings));
+  EXPECT_TRUE(printable_from(united, -Vec3::UnitZ(), g.settings));
   EXPECT_FALSE(merged[0]->parent);
+}
+
+// Left and right print as one (the upper part, a prism) only standing on an end of the extrusion:
+// from neither of their own directions. Tried first, they merge in the direction the merge finds
+// itself; the foot then stays apart (with it, the whole input again).
+TEST(MergeInterfacingParts, MergesAPairThatPrintsOnlyFromAnotherDirection) {
+  const GammaCuts g = gamma_cuts();
+  for (const Vec3& d : {*g.left->build_direction, *g.right->build_direction}) {
+    EXPECT_FALSE(printable_from(g.upper->mesh, d, g.settings));
+  }
+
+  const std::vector<NodePtr> merged = merge_interfacing_parts({g.left, g.right, g.foot}, g.settings);
+  ASSERT_EQ(merged.size(), 2u);
+  EXPECT_EQ(merged[1], g.foot);
+  test::expect_closed_part(merged[0]->mesh);
+  EXPECT_NEAR(signed_volume(merged[0]->mesh), signed_volume(g.upper->mesh), 1e-9);
+  ASSERT_TRUE(merged[0]->build_direction);
+  EXPECT_TRUE(printable_from(merged[0]->mesh, *merged[0]->build_direction, g.settings));
+  EXPECT_NEAR(std::abs(merged[0]->build_direction->y()), 1.0, 1e-9);
 }
 
 // An I-beam too long to stand on end (240 mm against the bed's 210 mm height) prints in no

@@ -1,7 +1,8 @@
 // §4.5's merge of interfacing parts in general: two leaves that share a cap, whichever cuts made
-// them, become one part when their union prints from one of their directions. Siblings that make
-// up their parent are merged by post_process already; this finds the rest (a part cut off early
-// and one cut from its neighbour later), which the cut tree does not hold as one piece.
+// them, become one part when their union prints from one of their directions or another one.
+// Siblings that make up their parent are merged by post_process already; this finds the rest (a
+// part cut off early and one cut from its neighbour later), which the cut tree does not hold as one
+// piece.
 
 #include "search.hpp"
 #include "union_cut.hpp"
@@ -9,6 +10,7 @@
 #include <splitprint/core/errors.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -128,19 +130,20 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
     for (const Plane& plane : planes) {
       if (has_needle_at(united, plane, length_scale)) return false;
     }
-    for (int k : {a, b}) {
-      const Vec3 d = *own[static_cast<std::size_t>(k)]->build_direction;
-      if (!printable_from(united.front(), d, settings)) continue;
-      auto merged = std::make_shared<Node>();
-      merged->build_direction = d;
-      merged->volume = signed_volume(united.front());
-      merged->mesh = std::move(united.front());
-      own[static_cast<std::size_t>(a)] = std::move(merged);
-      own[static_cast<std::size_t>(b)] = nullptr;
-      for (int& o : owner) o = o == b ? a : o;
-      return true;
-    }
-    return false;
+    // §4.5 asks only the pair's own directions ("to remain efficient"); a union printable only
+    // some other way is a new part all the same (hands at 150°: two parts where the cuts made three).
+    const std::array<Vec3, 2> hints{*own[static_cast<std::size_t>(a)]->build_direction,
+                                    *own[static_cast<std::size_t>(b)]->build_direction};
+    const std::optional<Vec3> d = printable_direction(united.front(), hints, settings);
+    if (!d) return false;
+    auto merged = std::make_shared<Node>();
+    merged->build_direction = *d;
+    merged->volume = signed_volume(united.front());
+    merged->mesh = std::move(united.front());
+    own[static_cast<std::size_t>(a)] = std::move(merged);
+    own[static_cast<std::size_t>(b)] = nullptr;
+    for (int& o : owner) o = o == b ? a : o;
+    return true;
   };
   // Pairs that share a cap, tried in order; after a merge the merged part's pairs are tried anew.
   for (bool merged = true; merged;) {

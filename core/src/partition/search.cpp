@@ -34,19 +34,6 @@ bool fits(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
 }
 
 
-// The hinted directions first (cheap), then the general orientation search.
-std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings) {
-  for (const Vec3& d : hints) {
-    if (printable_from(mesh, d, settings)) return d;
-  }
-  OrientationOptions options;
-  options.tolerance = settings.ctx.tolerance;
-  options.rank_unprintable = false;
-  const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options);
-  if (found.printable && fits(mesh, found.build_direction, settings.bed)) return found.build_direction;
-  return std::nullopt;
-}
-
 bool cut_has_needle(const CutResult& result, const Plane& plane, double length_scale) {
   return has_needle_at(result.above, plane, length_scale) || has_needle_at(result.below, plane, length_scale);
 }
@@ -558,6 +545,18 @@ std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const Searc
   node->volume = signed_volume(mesh);
   node->mesh = std::move(mesh);
   return node;
+}
+
+std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings) {
+  for (const Vec3& d : hints) {
+    if (printable_from(mesh, d, settings)) return d;
+  }
+  OrientationOptions options;
+  options.tolerance = settings.ctx.tolerance;
+  options.rank_unprintable = false;
+  const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options);
+  if (found.printable && fits(mesh, found.build_direction, settings.bed)) return found.build_direction;
+  return std::nullopt;
 }
 
 const SearchOutcome::Improvement* SearchOutcome::best_within(int cut_limit) const {

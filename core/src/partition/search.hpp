@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
+#include <span>
 #include <vector>
 
 namespace splitprint::core::partition {
@@ -95,6 +97,10 @@ struct SearchOutcome {
 // Whether the piece prints from `direction` and fits the build volume that way.
 bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings);
 
+// A direction the piece prints from (and fits the build volume): the hints first, in order (cheap),
+// then find_build_direction; none when neither finds one.
+std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings);
+
 // A piece judged for printability: the hinted direction first, then find_build_direction.
 std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings);
 
@@ -142,7 +148,8 @@ std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSetti
 // §4.5's merge of any two leaves of one input piece that share a cap (not only siblings that make up
 // their parent): the piece is cut into cells by every plane that cut the leaves' ancestors, each
 // cell goes to the leaf it lies in, and a pair of leaves is replaced by the union of its cells
-// when that prints from one of the pair's directions; pairs are tried until none merges. Merged
+// when that prints from one of the pair's directions or, failing those, from a direction
+// find_build_direction finds for it; pairs are tried until none merges. Merged
 // leaves have no parent. Leaves are kept as they are where the cells do not work out.
 std::vector<NodePtr> merge_interfacing_parts(std::vector<NodePtr> leaves, const SearchSettings& settings);
 
