@@ -260,8 +260,8 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   // each piece of what it found alone, then what the pieces left over to the whole model again.
   // The last search the rule allows spends the pieces' share deeper when it found nothing within
   // Table 1's depth bound: with the 3k row's parameters at 135°, no strict partition of the knot
-  // ends within 15 levels, and twice as deep 23-34 parts do. The ridge-free search does not go
-  // deeper: there it made siga_cube 39 parts free of ridges where the fallback makes 16.
+  // ends within 15 levels, and twice as deep one does (docs/RESULTS.md). The ridge-free search does
+  // not go deeper: there it made siga_cube 39 parts free of ridges where the fallback makes 15-16.
   auto search = [&](const std::string& stage_prefix, bool last_resort) {
     roots = judged_components(mesh, options, base_settings);
     const int start_cuts = result.cuts;
