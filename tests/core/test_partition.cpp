@@ -449,13 +449,14 @@ GammaCuts gamma_cuts() {
 }
 
 // The foot and the left piece are no siblings, yet they interface and their union prints upside
-// down; the two pieces of the second cut do not print as one from either direction, nor does the
-// whole, so the sibling merge finds nothing. Foot and left merge first, and then the rest would be
-// the whole input again.
+// down; the two pieces of the second cut do not print as one on a bed too small for the upper
+// part to stand on an end, nor does the whole, so the sibling merge finds nothing. Foot and left
+// merge, and then the rest would be the whole input again.
 TEST(MergeInterfacingParts, MergesPartsOfDifferentCutsThatPrintTogether) {
-  const GammaCuts g = gamma_cuts();
+  GammaCuts g = gamma_cuts();
+  g.settings.bed = BuildVolume{20, 20, 30};
+  EXPECT_FALSE(printable_direction(g.upper->mesh, {}, g.settings));
   for (const Vec3& d : std::array<Vec3, 2>{Vec3::UnitZ(), -Vec3::UnitZ()}) {
-    EXPECT_FALSE(printable_from(g.upper->mesh, d, g.settings));
     EXPECT_FALSE(printable_from(g.gamma, d, g.settings));
   }
 
@@ -492,6 +493,25 @@ TEST(MergeInterfacingParts, MergesAPairThatPrintsOnlyFromAnotherDirection) {
   ASSERT_TRUE(merged[0]->build_direction);
   EXPECT_TRUE(printable_from(merged[0]->mesh, *merged[0]->build_direction, g.settings));
   EXPECT_NEAR(std::abs(merged[0]->build_direction->y()), 1.0, 1e-9);
+}
+
+// Four leaves in a row, A B C D: B with C, A with B and C with D print as one, no three of them
+// do. Merging the first pair that merges (B with C) leaves three parts; the fewest groups are two.
+TEST(FewestGroups, FindsTheCoverThatMergingPairByPairBlocks) {
+  const LeafSet a = 1, b = 2, c = 4, d = 8;
+  const std::vector<LeafSet> groups{a, b, c, d, b | c, a | b, c | d};
+  std::vector<std::size_t> chosen = fewest_groups(groups, a | b | c | d);
+  std::sort(chosen.begin(), chosen.end());
+  EXPECT_EQ(chosen, (std::vector<std::size_t>{5, 6}));
+}
+
+TEST(FewestGroups, TiesGoToTheCoverMetFirstAndNoCoverGivesNone) {
+  const LeafSet a = 1, b = 2, c = 4;
+  // {a, b} + {c} and {a} + {b, c}: both two parts; a's first group is a alone.
+  EXPECT_EQ(fewest_groups(std::vector<LeafSet>{a, b, c, a | b, b | c}, a | b | c),
+            (std::vector<std::size_t>{0, 4}));
+  EXPECT_EQ(fewest_groups(std::vector<LeafSet>{a, b, c}, a | b | c), (std::vector<std::size_t>{0, 1, 2}));
+  EXPECT_TRUE(fewest_groups(std::vector<LeafSet>{a, b | c | 8}, a | b | c).empty());
 }
 
 // An I-beam too long to stand on end (240 mm against the bed's 210 mm height) prints in no

@@ -1,5 +1,5 @@
-// §4.5's merge of interfacing parts in general: two leaves that share a cap, whichever cuts made
-// them, become one part when their union prints from one of their directions or another one.
+// §4.5's merge of interfacing parts in general: leaves that share caps, whichever cuts made them,
+// become one part when their union prints from one of their directions or another one.
 // Siblings that make up their parent are merged by post_process already; this finds the rest (a
 // part cut off early and one cut from its neighbour later), which the cut tree does not hold as one
 // piece.
@@ -11,8 +11,12 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 namespace splitprint::core::partition {
@@ -95,9 +99,19 @@ std::vector<int> leaf_of_cells(const CellComplex& complex, const std::vector<con
   return owner;
 }
 
-// The leaves of one input piece (indices into `leaves`), merged pair by pair while some pair merges.
+constexpr std::size_t kMaxLeavesGrouped = 64;
+// Unions tried per piece at most: each is a glue and an orientation search (milliseconds), and the
+// search counts merges for many partitions.
+constexpr int kMaxUnionsTried = 160;
+
+// The leaves of one input piece (indices into `leaves`) replaced by the fewest parts their unions
+// make. Merging pair by pair, first come first merged, can block a better grouping (two parts
+// that each merge with a third, but not all three); so every union of two adjacent printable
+// groups is tried (up to kMaxUnionsTried), and the fewest printable groups that cover the leaves
+// are kept.
 void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& members, const Node& root,
                   const SearchSettings& settings) {
+  if (members.size() > kMaxLeavesGrouped) return;
   std::vector<NodePtr> own;
   for (std::size_t i : members) own.push_back(leaves[i]);
   const std::vector<Plane> planes = cutting_planes(own);
@@ -109,66 +123,106 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
   const double size = bounding_box(root.mesh).diagonal();
   std::vector<const Mesh*> meshes;
   for (const NodePtr& leaf : own) meshes.push_back(&leaf->mesh);
-  std::vector<int> owner = leaf_of_cells(*complex, meshes, 1e-5 * size, 1e-4 * size);
+  const std::vector<int> owner = leaf_of_cells(*complex, meshes, 1e-5 * size, 1e-4 * size);
   if (owner.empty()) return;
   const WeldedCells welded(*complex);
   const double length_scale = needle_length_scale(settings.ctx);
 
-  // A merged leaf takes the lower index; the higher one is left null.
-  auto try_merge = [&](int a, int b) {
-    std::vector<char> in_pair(owner.size(), 0);
-    for (std::size_t c = 0; c < owner.size(); ++c) in_pair[c] = owner[c] == a || owner[c] == b;
-    // Never the whole input piece again (see merge_once in search.cpp).
-    if (std::all_of(in_pair.begin(), in_pair.end(), [](char in) { return in != 0; })) return false;
+  std::vector<LeafSet> adjacent(own.size(), 0);  // per leaf: the leaves sharing a cap with it
+  for (std::size_t c = 0; c < owner.size(); ++c) {
+    for (int m : welded.neighbours(c)) {
+      const int a = owner[c], b = owner[static_cast<std::size_t>(m)];
+      if (a != b) adjacent[static_cast<std::size_t>(a)] |= LeafSet{1} << b;
+    }
+  }
+  auto adjacent_to = [&](LeafSet set) {
+    LeafSet around = 0;
+    for (std::size_t i = 0; i < own.size(); ++i) {
+      if (set >> i & 1) around |= adjacent[i];
+    }
+    return around;
+  };
+  const LeafSet all = own.size() == 64 ? ~LeafSet{0} : (LeafSet{1} << own.size()) - 1;
+
+  // The union of a set of leaves as one printable part, or null.
+  auto unite = [&](LeafSet set, const std::vector<Vec3>& hints) -> NodePtr {
+    std::vector<char> in_set(owner.size(), 0);
+    for (std::size_t c = 0; c < owner.size(); ++c) in_set[c] = set >> owner[c] & 1;
     std::vector<Mesh> united;
     try {
-      united = welded.glue(in_pair, 1);
+      united = welded.glue(in_set, 1);
     } catch (const InvalidMesh&) {
-      return false;
+      return nullptr;
     }
-    if (united.size() != 1) return false;
+    if (united.size() != 1) return nullptr;
     for (const Plane& plane : planes) {
-      if (has_needle_at(united, plane, length_scale)) return false;
+      if (has_needle_at(united, plane, length_scale)) return nullptr;
     }
-    // §4.5 asks only the pair's own directions ("to remain efficient"); a union printable only
+    // §4.5 asks only the leaves' own directions ("to remain efficient"); a union printable only
     // some other way is a new part all the same (hands at 150°: two parts where the cuts made three).
-    const std::array<Vec3, 2> hints{*own[static_cast<std::size_t>(a)]->build_direction,
-                                    *own[static_cast<std::size_t>(b)]->build_direction};
     const std::optional<Vec3> d = printable_direction(united.front(), hints, settings);
-    if (!d) return false;
+    if (!d) return nullptr;
     auto merged = std::make_shared<Node>();
     merged->build_direction = *d;
     merged->volume = signed_volume(united.front());
     merged->mesh = std::move(united.front());
-    own[static_cast<std::size_t>(a)] = std::move(merged);
-    own[static_cast<std::size_t>(b)] = nullptr;
-    for (int& o : owner) o = o == b ? a : o;
-    return true;
+    return merged;
   };
-  // Pairs that share a cap, tried in order; after a merge the merged part's pairs are tried anew.
-  for (bool merged = true; merged;) {
-    merged = false;
-    std::vector<std::pair<int, int>> pairs;
-    for (std::size_t c = 0; c < owner.size(); ++c) {
-      for (int m : welded.neighbours(c)) {
-        const int a = std::min(owner[c], owner[static_cast<std::size_t>(m)]);
-        const int b = std::max(owner[c], owner[static_cast<std::size_t>(m)]);
-        if (a != b) pairs.emplace_back(a, b);
-      }
-    }
-    std::sort(pairs.begin(), pairs.end());
-    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-    for (const auto& [a, b] : pairs) {
-      if (try_merge(a, b)) {
-        merged = true;
-        break;
+
+  // Printable groups: the leaves, then unions of two of them that share a cap, in the order found.
+  std::vector<LeafSet> groups;
+  std::vector<NodePtr> nodes;
+  for (std::size_t i = 0; i < own.size(); ++i) {
+    groups.push_back(LeafSet{1} << i);
+    nodes.push_back(own[i]);
+  }
+  std::unordered_set<LeafSet> tried;
+  int unions = 0;
+  for (std::size_t g = 1; g < groups.size() && unions < kMaxUnionsTried; ++g) {
+    for (std::size_t h = 0; h < g && unions < kMaxUnionsTried; ++h) {
+      const LeafSet a = groups[g], b = groups[h];
+      const LeafSet set = a | b;
+      // Never the whole input piece again (see merge_once in search.cpp).
+      if ((a & b) != 0 || (adjacent_to(a) & b) == 0 || set == all || !tried.insert(set).second) continue;
+      ++unions;
+      const std::vector<Vec3> hints{*nodes[g]->build_direction, *nodes[h]->build_direction};
+      if (NodePtr merged = unite(set, hints)) {
+        groups.push_back(set);
+        nodes.push_back(std::move(merged));
       }
     }
   }
-  for (std::size_t k = 0; k < members.size(); ++k) leaves[members[k]] = own[k];
+  if (groups.size() == own.size()) return;  // nothing merges
+
+  std::vector<NodePtr> grouped(own.size());
+  for (std::size_t g : fewest_groups(groups, all)) {
+    grouped[static_cast<std::size_t>(std::countr_zero(groups[g]))] = nodes[g];  // the lowest index takes it
+  }
+  for (std::size_t k = 0; k < members.size(); ++k) leaves[members[k]] = grouped[k];
 }
 
 }  // namespace
+
+std::vector<std::size_t> fewest_groups(std::span<const LeafSet> groups, LeafSet all) {
+  std::unordered_map<LeafSet, std::pair<int, std::size_t>> best;  // left → (groups, first group)
+  auto solve = [&](auto&& self, LeafSet left) -> int {
+    if (left == 0) return 0;
+    if (auto it = best.find(left); it != best.end()) return it->second.first;
+    const LeafSet lowest = left & (~left + 1);
+    std::pair<int, std::size_t> choice{std::numeric_limits<int>::max(), groups.size()};
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      if ((groups[g] & lowest) == 0 || (groups[g] & ~left) != 0) continue;
+      const int rest = self(self, left & ~groups[g]);
+      if (rest != std::numeric_limits<int>::max() && rest + 1 < choice.first) choice = {rest + 1, g};
+    }
+    best[left] = choice;
+    return choice.first;
+  };
+  if (solve(solve, all) == std::numeric_limits<int>::max()) return {};
+  std::vector<std::size_t> chosen;
+  for (LeafSet left = all; left != 0; left &= ~groups[chosen.back()]) chosen.push_back(best.at(left).second);
+  return chosen;
+}
 
 std::vector<NodePtr> merge_interfacing_parts(std::vector<NodePtr> leaves, const SearchSettings& settings) {
   std::vector<std::pair<const Node*, std::vector<std::size_t>>> by_root;

@@ -147,11 +147,18 @@ std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSetti
 
 // §4.5's merge of any two leaves of one input piece that share a cap (not only siblings that make up
 // their parent): the piece is cut into cells by every plane that cut the leaves' ancestors, each
-// cell goes to the leaf it lies in, and a pair of leaves is replaced by the union of its cells
-// when that prints from one of the pair's directions or, failing those, from a direction
-// find_build_direction finds for it; pairs are tried until none merges. Merged
+// cell goes to the leaf it lies in, and the leaves are replaced by the fewest groups whose cells
+// unite into parts that print from one of the groups' directions or, failing those, from a
+// direction find_build_direction finds (groups grown by uniting two that share a cap). Merged
 // leaves have no parent. Leaves are kept as they are where the cells do not work out.
 std::vector<NodePtr> merge_interfacing_parts(std::vector<NodePtr> leaves, const SearchSettings& settings);
+
+// A set of leaves: bit i stands for the i-th.
+using LeafSet = std::uint64_t;
+// The fewest of `groups` that cover `all` exactly, as indices into `groups`, ties to the cover met
+// first (each leaf's lowest-index group first); empty when none covers it. merge_interfacing_parts
+// groups a piece's leaves with it, every leaf being a group of its own.
+std::vector<std::size_t> fewest_groups(std::span<const LeafSet> groups, LeafSet all);
 
 // Leaves without a first layer under FirstLayerRule: a part on a tip or an edge is turned onto a flat
 // region that gives one, or else cut across its build direction where the section is thick enough,
