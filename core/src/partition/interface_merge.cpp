@@ -135,13 +135,6 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
       if (a != b) adjacent[static_cast<std::size_t>(a)] |= LeafSet{1} << b;
     }
   }
-  auto adjacent_to = [&](LeafSet set) {
-    LeafSet around = 0;
-    for (std::size_t i = 0; i < own.size(); ++i) {
-      if (set >> i & 1) around |= adjacent[i];
-    }
-    return around;
-  };
   const LeafSet all = own.size() == 64 ? ~LeafSet{0} : (LeafSet{1} << own.size()) - 1;
 
   // The union of a set of leaves as one printable part, or null.
@@ -171,6 +164,7 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
 
   // Printable groups: the leaves, then unions of two of them that share a cap, in the order found.
   std::vector<LeafSet> groups;
+  std::vector<LeafSet> around = adjacent;  // per group: the leaves sharing a cap with it
   std::vector<NodePtr> nodes;
   for (std::size_t i = 0; i < own.size(); ++i) {
     groups.push_back(LeafSet{1} << i);
@@ -183,11 +177,12 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
       const LeafSet a = groups[g], b = groups[h];
       const LeafSet set = a | b;
       // Never the whole input piece again (see merge_once in search.cpp).
-      if ((a & b) != 0 || (adjacent_to(a) & b) == 0 || set == all || !tried.insert(set).second) continue;
+      if ((a & b) != 0 || (around[g] & b) == 0 || set == all || !tried.insert(set).second) continue;
       ++unions;
       const std::vector<Vec3> hints{*nodes[g]->build_direction, *nodes[h]->build_direction};
       if (NodePtr merged = unite(set, hints)) {
         groups.push_back(set);
+        around.push_back((around[g] | around[h]) & ~set);
         nodes.push_back(std::move(merged));
       }
     }
