@@ -583,6 +583,70 @@ TEST(SearchPiecesAgain, ASearchOfThePieceAloneMakesItTwoParts) {
   EXPECT_GE(stream, 1u);
 }
 
+// The I-beam as an input piece in four parts of different cuts: cut under the upper flange, the
+// lower part then cut under the stem and the flange in two halves (x = 30). No piece of the cut
+// tree but the beam holds three of them.
+struct QuarteredBeam {
+  NodePtr beam;
+  std::vector<NodePtr> leaves;  // lower flange, stem, left and right upper flange
+};
+QuarteredBeam quartered_beam(const SearchSettings& settings) {
+  QuarteredBeam t;
+  t.beam = make_node(i_beam(), std::nullopt, settings);
+  auto leaf = [&](Mesh mesh, const NodePtr& parent, const Plane& cut, int cut_id) {
+    auto node = make_node(std::move(mesh), std::nullopt, settings);
+    node->parent = parent;
+    node->cut = cut;
+    node->cut_id = cut_id;
+    node->sibling_count = 2;
+    return node;
+  };
+  const Plane upper{Vec3::UnitZ(), 40.0}, lower{Vec3::UnitZ(), 20.0}, middle{Vec3::UnitX(), 30.0};
+  CutResult first = plane_cut(t.beam->mesh, upper);
+  const NodePtr below = leaf(first.below.at(0), t.beam, upper, 0);
+  const NodePtr flange = leaf(first.above.at(0), t.beam, upper, 0);
+  CutResult second = plane_cut(below->mesh, lower);
+  CutResult third = plane_cut(flange->mesh, middle);
+  t.leaves = {leaf(second.below.at(0), below, lower, 1), leaf(second.above.at(0), below, lower, 1),
+              leaf(third.below.at(0), flange, middle, 2), leaf(third.above.at(0), flange, middle, 2)};
+  return t;
+}
+
+// Merges aside (count_merged_parts off), three parts that share caps are glued and searched as
+// one piece: lower flange, stem and half the upper flange make two parts, so the beam three.
+TEST(SearchGroupsAgain, ThreePartsOfDifferentCutsSearchedAsOneMakeTwo) {
+  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  ASSERT_FALSE(settings.count_merged_parts);
+  const QuarteredBeam t = quartered_beam(settings);
+  ASSERT_FALSE(t.beam->printable());
+  for (const auto& leaf : t.leaves) ASSERT_TRUE(leaf->printable());
+  ASSERT_TRUE(split_pieces(t.leaves).empty());
+  PartitionOptions options;
+  options.threads = 2;
+  PartitionResult result;
+  std::uint32_t stream = 0;
+  const FoundPartition found = search_groups_again({t.leaves, 4}, options, settings, 300, stream, result);
+  EXPECT_EQ(found.parts, 3);
+  ASSERT_EQ(found.leaves.size(), 3u);
+  double volume = 0.0;
+  for (const auto& leaf : found.leaves) {
+    test::expect_closed_part(leaf->mesh);
+    EXPECT_TRUE(leaf->printable());
+    EXPECT_EQ(input_piece_of(leaf), t.beam);
+    volume += signed_volume(leaf->mesh);
+  }
+  EXPECT_NEAR(volume, signed_volume(i_beam()), 1e-6 * volume);
+  EXPECT_GT(result.cuts, 0);
+  EXPECT_LE(result.cuts, 300);
+  EXPECT_GE(stream, 1u);
+
+  // Three parts: their only group is the whole beam, which the search proper has had.
+  PartitionResult again;
+  const FoundPartition same = search_groups_again(found, options, settings, 300, stream, again);
+  EXPECT_EQ(same.leaves, found.leaves);
+  EXPECT_EQ(again.cuts, 0);
+}
+
 // Without restarts a thread's search ends where it backtracks out of depth 0, as the paper's does:
 // the same search as the first of the restarting one (same random sequence), so it finds the same
 // partitions up to there, and it leaves most of a large budget unspent.

@@ -23,29 +23,26 @@ namespace splitprint::core::partition {
 
 namespace {
 
-// The input piece a leaf was cut from.
-const Node* root_of(const Node& leaf) {
-  const Node* n = &leaf;
-  while (n->parent) n = n->parent.get();
-  return n;
+// Adds p to the planes unless it is there already.
+void add_plane(std::vector<Plane>& planes, const Plane& p) {
+  const bool known = std::any_of(planes.begin(), planes.end(), [&](const Plane& q) {
+    return q.normal == p.normal && q.offset == p.offset;
+  });
+  if (!known) planes.push_back(p);
 }
 
-// Every plane that cut the leaves' ancestors, once each, in the order met.
-std::vector<Plane> cutting_planes(const std::vector<NodePtr>& leaves) {
+// Every plane that cut the leaf's ancestors (and bounds the union at the top), once each, in the
+// order met.
+std::vector<Plane> ancestry_planes(const Node& leaf) {
   std::vector<Plane> planes;
-  auto add = [&](const Plane& p) {
-    const bool known = std::any_of(planes.begin(), planes.end(), [&](const Plane& q) {
-      return q.normal == p.normal && q.offset == p.offset;
-    });
-    if (!known) planes.push_back(p);
-  };
-  for (const NodePtr& leaf : leaves) {
-    for (const Node* n = leaf.get(); n->parent; n = n->parent.get()) {
-      add(n->cut);
-      for (const Plane& p : n->cut_union_with) add(p);
+  for (const Node* n = &leaf;; n = n->parent.get()) {
+    if (!n->parent) {
+      for (const Plane& p : n->bounding_planes) add_plane(planes, p);
+      return planes;
     }
+    add_plane(planes, n->cut);
+    for (const Plane& p : n->cut_union_with) add_plane(planes, p);
   }
-  return planes;
 }
 
 // Which leaf each cell lies in, or empty when some cell fits none. A cell with a piece of the
@@ -99,7 +96,6 @@ std::vector<int> leaf_of_cells(const CellComplex& complex, const std::vector<con
   return owner;
 }
 
-constexpr std::size_t kMaxLeavesGrouped = 64;
 // Unions tried per piece at most: each is a glue and an orientation search (milliseconds), and the
 // search counts merges for many partitions.
 constexpr int kMaxUnionsTried = 160;
@@ -109,65 +105,31 @@ constexpr int kMaxUnionsTried = 160;
 // that each merge with a third, but not all three); so every union of two adjacent printable
 // groups is tried (up to kMaxUnionsTried), and the fewest printable groups that cover the leaves
 // are kept.
-void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& members, const Node& root,
+void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& members, const NodePtr& piece,
                   const SearchSettings& settings) {
-  if (members.size() > kMaxLeavesGrouped) return;
   std::vector<NodePtr> own;
   for (std::size_t i : members) own.push_back(leaves[i]);
-  const std::vector<Plane> planes = cutting_planes(own);
-  std::optional<CellComplex> complex = CellComplex(root.mesh);
-  for (const Plane& plane : planes) {
-    complex = complex->cut(plane);
-    if (!complex) return;  // a degenerate section: keep the parts as they are
-  }
-  const double size = bounding_box(root.mesh).diagonal();
-  std::vector<const Mesh*> meshes;
-  for (const NodePtr& leaf : own) meshes.push_back(&leaf->mesh);
-  const std::vector<int> owner = leaf_of_cells(*complex, meshes, 1e-5 * size, 1e-4 * size);
-  if (owner.empty()) return;
-  const WeldedCells welded(*complex);
-  const double length_scale = needle_length_scale(settings.ctx);
-
-  std::vector<LeafSet> adjacent(own.size(), 0);  // per leaf: the leaves sharing a cap with it
-  for (std::size_t c = 0; c < owner.size(); ++c) {
-    for (int m : welded.neighbours(c)) {
-      const int a = owner[c], b = owner[static_cast<std::size_t>(m)];
-      if (a != b) adjacent[static_cast<std::size_t>(a)] |= LeafSet{1} << b;
-    }
-  }
-  const LeafSet all = own.size() == 64 ? ~LeafSet{0} : (LeafSet{1} << own.size()) - 1;
+  const std::optional<LeafCells> cells = LeafCells::of(own, *piece, settings);
+  if (!cells) return;  // keep the parts as they are
+  const LeafSet all = cells->all();
 
   // The union of a set of leaves as one printable part, or null.
+  // §4.5 asks only the leaves' own directions ("to remain efficient"); a union printable only
+  // some other way is a new part all the same (hands at 150°: two parts where the cuts made three).
   auto unite = [&](LeafSet set, const std::vector<Vec3>& hints) -> NodePtr {
-    std::vector<char> in_set(owner.size(), 0);
-    for (std::size_t c = 0; c < owner.size(); ++c) in_set[c] = set >> owner[c] & 1;
-    std::vector<Mesh> united;
-    try {
-      united = welded.glue(in_set, 1);
-    } catch (const InvalidMesh&) {
-      return nullptr;
-    }
-    if (united.size() != 1) return nullptr;
-    for (const Plane& plane : planes) {
-      if (has_needle_at(united, plane, length_scale)) return nullptr;
-    }
-    // §4.5 asks only the leaves' own directions ("to remain efficient"); a union printable only
-    // some other way is a new part all the same (hands at 150°: two parts where the cuts made three).
-    const std::optional<Vec3> d = printable_direction(united.front(), hints, settings);
-    if (!d) return nullptr;
-    auto merged = std::make_shared<Node>();
-    merged->build_direction = *d;
-    merged->volume = signed_volume(united.front());
-    merged->mesh = std::move(united.front());
-    return merged;
+    std::optional<Mesh> united = cells->unite(set);
+    if (!united) return nullptr;
+    auto merged = union_node(std::move(*united), piece, cells->planes_of(set), hints, settings);
+    return merged->printable() ? merged : nullptr;
   };
 
   // Printable groups: the leaves, then unions of two of them that share a cap, in the order found.
   std::vector<LeafSet> groups;
-  std::vector<LeafSet> around = adjacent;  // per group: the leaves sharing a cap with it
+  std::vector<LeafSet> around;  // per group: the leaves sharing a cap with it
   std::vector<NodePtr> nodes;
   for (std::size_t i = 0; i < own.size(); ++i) {
     groups.push_back(LeafSet{1} << i);
+    around.push_back(cells->around(i));
     nodes.push_back(own[i]);
   }
   std::unordered_set<LeafSet> tried;
@@ -220,18 +182,99 @@ std::vector<std::size_t> fewest_groups(std::span<const LeafSet> groups, LeafSet 
 }
 
 std::vector<NodePtr> merge_interfacing_parts(std::vector<NodePtr> leaves, const SearchSettings& settings) {
-  std::vector<std::pair<const Node*, std::vector<std::size_t>>> by_root;
-  for (std::size_t i = 0; i < leaves.size(); ++i) {
-    const Node* root = root_of(*leaves[i]);
-    auto it = std::find_if(by_root.begin(), by_root.end(), [&](const auto& r) { return r.first == root; });
-    if (it == by_root.end()) it = by_root.insert(by_root.end(), {root, {}});
-    it->second.push_back(i);
-  }
-  for (const auto& [root, members] : by_root) {
-    if (members.size() >= 2) merge_within(leaves, members, *root, settings);
+  for (const auto& [piece, members] : leaves_by_input_piece(leaves)) {
+    if (members.size() >= 2) merge_within(leaves, members, piece, settings);
   }
   std::erase(leaves, nullptr);
   return leaves;
+}
+
+std::vector<std::pair<NodePtr, std::vector<std::size_t>>> leaves_by_input_piece(const std::vector<NodePtr>& leaves) {
+  std::vector<std::pair<NodePtr, std::vector<std::size_t>>> by_piece;
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    const NodePtr piece = input_piece_of(leaves[i]);
+    auto it = std::find_if(by_piece.begin(), by_piece.end(), [&](const auto& r) { return r.first == piece; });
+    if (it == by_piece.end()) it = by_piece.insert(by_piece.end(), {piece, {}});
+    it->second.push_back(i);
+  }
+  return by_piece;
+}
+
+NodePtr input_piece_of(const NodePtr& leaf) {
+  const NodePtr* n = &leaf;
+  while ((*n)->parent) n = &(*n)->parent;
+  return (*n)->input_piece ? (*n)->input_piece : *n;
+}
+
+std::optional<LeafCells> LeafCells::of(std::span<const NodePtr> leaves, const Node& piece,
+                                       const SearchSettings& settings) {
+  if (leaves.size() > 64) return std::nullopt;
+  std::vector<std::vector<Plane>> leaf_planes;
+  std::vector<Plane> planes;
+  for (const NodePtr& leaf : leaves) {
+    leaf_planes.push_back(ancestry_planes(*leaf));
+    for (const Plane& p : leaf_planes.back()) add_plane(planes, p);
+  }
+  std::optional<CellComplex> complex = CellComplex(piece.mesh);
+  for (const Plane& plane : planes) {
+    complex = complex->cut(plane);
+    if (!complex) return std::nullopt;  // a degenerate section
+  }
+  const double size = bounding_box(piece.mesh).diagonal();
+  std::vector<const Mesh*> meshes;
+  for (const NodePtr& leaf : leaves) meshes.push_back(&leaf->mesh);
+  std::vector<int> owner = leaf_of_cells(*complex, meshes, 1e-5 * size, 1e-4 * size);
+  if (owner.empty()) return std::nullopt;
+  return LeafCells(std::move(*complex), std::move(owner), std::move(leaf_planes), needle_length_scale(settings.ctx));
+}
+
+LeafCells::LeafCells(CellComplex complex, std::vector<int> owner, std::vector<std::vector<Plane>> leaf_planes,
+                     double length_scale)
+    : complex_(std::move(complex)), welded_(complex_), owner_(std::move(owner)), leaf_planes_(std::move(leaf_planes)),
+      around_(leaf_planes_.size(), 0), length_scale_(length_scale) {
+  for (std::size_t c = 0; c < owner_.size(); ++c) {
+    for (int m : welded_.neighbours(c)) {
+      const int a = owner_[c], b = owner_[static_cast<std::size_t>(m)];
+      if (a != b) around_[static_cast<std::size_t>(a)] |= LeafSet{1} << b;
+    }
+  }
+}
+
+std::optional<Mesh> LeafCells::unite(LeafSet set) const {
+  std::vector<char> in_set(owner_.size(), 0);
+  for (std::size_t c = 0; c < owner_.size(); ++c) in_set[c] = set >> owner_[c] & 1;
+  std::vector<Mesh> united;
+  try {
+    united = welded_.glue(in_set, 1);
+  } catch (const InvalidMesh&) {
+    return std::nullopt;
+  }
+  if (united.size() != 1) return std::nullopt;
+  for (const Plane& plane : complex_.planes()) {
+    if (has_needle_at(united, plane, length_scale_)) return std::nullopt;
+  }
+  return std::move(united.front());
+}
+
+std::vector<Plane> LeafCells::planes_of(LeafSet set) const {
+  std::vector<Plane> planes;
+  for (std::size_t i = 0; i < leaf_planes_.size(); ++i) {
+    if (set >> i & 1) {
+      for (const Plane& p : leaf_planes_[i]) add_plane(planes, p);
+    }
+  }
+  return planes;
+}
+
+std::shared_ptr<Node> union_node(Mesh mesh, const NodePtr& piece, std::vector<Plane> planes,
+                                 std::span<const Vec3> hints, const SearchSettings& settings) {
+  auto node = std::make_shared<Node>();
+  node->build_direction = printable_direction(mesh, hints, settings);
+  node->volume = signed_volume(mesh);
+  node->mesh = std::move(mesh);
+  node->input_piece = piece;
+  node->bounding_planes = std::move(planes);
+  return node;
 }
 
 }  // namespace splitprint::core::partition

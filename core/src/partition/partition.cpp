@@ -286,6 +286,9 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
     if (best.parts <= fewest_possible) return best;
     best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
+    if (best.parts > fewest_possible) {
+      best = partition::search_groups_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
+    }
     // What the pieces left over goes to the whole model again: another restart, when restarts are on.
     if (options.restart_until_budget && best.parts > fewest_possible && left() >= kLeftoverCuts) {
       std::chrono::steady_clock::time_point again_when{};

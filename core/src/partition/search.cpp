@@ -15,6 +15,7 @@
 #include <limits>
 #include <future>
 #include <map>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -670,12 +671,32 @@ std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& le
   return pieces;
 }
 
+namespace {
+
+// Progress of a search over `share` cuts that starts after `cuts_before` of `total`, its stages
+// prefixed by what it searches.
+ProgressCallback share_progress(const PartitionOptions& options, int cuts_before, int share, double total,
+                                std::string what) {
+  if (!options.progress) return {};
+  return [&options, cuts_before, share, total, what = std::move(what)](double fraction, std::string_view stage) {
+    return options.progress((cuts_before + fraction * share) / total, what + ", " + std::string(stage));
+  };
+}
+
+// Settings for searching a piece alone: its leaves cannot be merged with the rest's there.
+SearchSettings alone(const SearchSettings& settings) {
+  SearchSettings piece_settings = settings;
+  piece_settings.count_merged_parts = false;
+  return piece_settings;
+}
+
+}  // namespace
+
 FoundPartition search_pieces_again(FoundPartition partition, const PartitionOptions& options,
                                    const SearchSettings& settings, int budget, std::uint32_t& stream,
                                    PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
   const double total = result.cuts + budget;  // progress counts the whole budget
-  SearchSettings piece_settings = settings;
-  piece_settings.count_merged_parts = false;
+  const SearchSettings piece_settings = alone(settings);
   std::vector<NodePtr>& leaves = partition.leaves;
   for (bool improved = true; improved && budget > 0;) {
     improved = false;
@@ -687,13 +708,8 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
       if (parts < 3) continue;  // a search of a piece inside it already made it fewer
       const int share = budget / static_cast<int>(pieces.size() - k);
       const int cuts_before = result.cuts;
-      ProgressCallback progress;
-      if (options.progress) {
-        progress = [&](double fraction, std::string_view stage) {
-          return options.progress((cuts_before + fraction * share) / total,
-                                  "a piece of " + std::to_string(parts) + " parts alone, " + std::string(stage));
-        };
-      }
+      const ProgressCallback progress =
+          share_progress(options, cuts_before, share, total, "a piece of " + std::to_string(parts) + " parts alone");
       std::chrono::steady_clock::time_point when{};
       const FoundPartition found =
           search_partition({pieces[k].first}, options, piece_settings, share, stream++, progress, result, &when);
@@ -711,6 +727,81 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
       improved = true;
     }
   }
+  return partition;
+}
+
+FoundPartition search_groups_again(FoundPartition partition, const PartitionOptions& options,
+                                   const SearchSettings& settings, int budget, std::uint32_t& stream,
+                                   PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
+  constexpr int kGroupSize = 3;
+  const double total = result.cuts + budget;
+  const SearchSettings piece_settings = alone(settings);
+  auto parts_of = [&](std::vector<NodePtr> leaves) {
+    return settings.count_merged_parts ? merged_leaves(std::move(leaves), settings) : leaves;
+  };
+  std::vector<NodePtr> parts = parts_of(std::move(partition.leaves));
+  std::set<std::vector<const Node*>> tried;  // groups searched, by their parts
+  for (bool improved = true; improved && budget > 0;) {
+    improved = false;
+    struct Group {
+      NodePtr piece;
+      std::vector<NodePtr> members;
+      Mesh mesh;
+      std::vector<Plane> planes;
+    };
+    std::vector<Group> groups;
+    for (const auto& [piece, members] : leaves_by_input_piece(parts)) {
+      if (members.size() < kGroupSize) continue;
+      std::vector<NodePtr> own;
+      for (std::size_t i : members) own.push_back(parts[i]);
+      const std::optional<LeafCells> cells = LeafCells::of(own, *piece, settings);
+      if (!cells) continue;
+      for (std::size_t a = 0; a < own.size(); ++a) {
+        for (std::size_t b = a + 1; b < own.size(); ++b) {
+          for (std::size_t c = b + 1; c < own.size(); ++c) {
+            const int links = (cells->around(a) >> b & 1) + (cells->around(a) >> c & 1) + (cells->around(b) >> c & 1);
+            if (links < 2) continue;  // not connected through shared caps
+            const LeafSet set = LeafSet{1} << a | LeafSet{1} << b | LeafSet{1} << c;
+            if (set == cells->all()) continue;  // the whole piece: the search proper has done that
+            std::vector<const Node*> key{own[a].get(), own[b].get(), own[c].get()};
+            if (!tried.insert(key).second) continue;
+            std::optional<Mesh> mesh = cells->unite(set);
+            if (!mesh) continue;
+            groups.push_back({piece, {own[a], own[b], own[c]}, std::move(*mesh), cells->planes_of(set)});
+          }
+        }
+      }
+    }
+    for (std::size_t k = 0; k < groups.size() && budget > 0 && !improved; ++k) {
+      Group& group = groups[k];
+      std::vector<Vec3> hints;
+      for (const NodePtr& member : group.members) hints.push_back(*member->build_direction);
+      const NodePtr united = union_node(std::move(group.mesh), group.piece, std::move(group.planes), hints, settings);
+      std::chrono::steady_clock::time_point when = std::chrono::steady_clock::now();
+      FoundPartition found{{united}, 1};
+      if (!united->printable()) {
+        const int share = budget / static_cast<int>(groups.size() - k);
+        const int cuts_before = result.cuts;
+        found = search_partition({united}, options, piece_settings, share, stream++,
+                                 share_progress(options, cuts_before, share, total, "a group of 3 parts alone"),
+                                 result, &when);
+        budget -= result.cuts - cuts_before;
+        if (found.empty() || found.leaves.size() >= group.members.size()) continue;
+      }
+      std::vector<NodePtr> replaced;
+      for (const NodePtr& part : parts) {
+        if (std::find(group.members.begin(), group.members.end(), part) == group.members.end()) replaced.push_back(part);
+      }
+      replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
+      replaced = parts_of(std::move(replaced));
+      if (static_cast<int>(replaced.size()) >= partition.parts) continue;
+      if (improved_when) *improved_when = when;
+      parts = std::move(replaced);
+      partition.parts = static_cast<int>(parts.size());
+      improved = true;
+    }
+  }
+  partition.leaves = std::move(parts);
   return partition;
 }
 

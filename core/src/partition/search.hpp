@@ -3,6 +3,7 @@
 // tree (each piece remembers the piece and cut it came from, for the post-processing merge).
 
 #include "procedures.hpp"
+#include "union_cut.hpp"
 
 #include <splitprint/core/partition.hpp>
 
@@ -30,6 +31,11 @@ struct Node {
   int cut_id = -1;                      // which cut of `parent` made it (siblings share it)
   int extracted_side = 0;               // +1/-1: the extracted piece of that cut; 0: a remainder
   int sibling_count = 0;                // pieces that cut made (this one included)
+  // A union of leaves (a merge, or a group of parts searched again as one piece) has no parent: it
+  // keeps the input piece it lies in and the planes that cut it out of that piece, so that it can
+  // still merge with that piece's other leaves.
+  NodePtr input_piece;
+  std::vector<Plane> bounding_planes;
   bool printable() const { return build_direction.has_value(); }
   // The piece's primitives and what each one extracts, found on first use: a piece stays in the
   // search for many cuts and every restart begins at the input's pieces, so the same extraction is
@@ -135,6 +141,18 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
                                    PartitionResult& result,
                                    std::chrono::steady_clock::time_point* improved_when = nullptr);
 
+// Searches groups of three parts of one input piece that share caps again, each group glued into
+// one piece and searched alone with a share of `budget` cuts (split_pieces holds only pieces of
+// the cut tree; three parts of different branches may make two): a group that prints whole, or
+// that its search splits into fewer parts, is replaced when the whole partition then makes fewer
+// parts, and the groups of the new parts are visited while that helps and cuts remain. The
+// partition returned holds its parts as merged (merged_leaves, when settings.count_merged_parts).
+// `stream` and `improved_when` as for search_pieces_again.
+FoundPartition search_groups_again(FoundPartition partition, const PartitionOptions& options,
+                                   const SearchSettings& settings, int budget, std::uint32_t& stream,
+                                   PartitionResult& result,
+                                   std::chrono::steady_clock::time_point* improved_when = nullptr);
+
 // §4.5's merges: sibling leaves replaced by their parent where the parent prints from one of their
 // directions, then other interfacing leaves merged (merge_interfacing_parts).
 std::vector<NodePtr> merged_leaves(std::vector<NodePtr> leaves, const SearchSettings& settings);
@@ -155,6 +173,44 @@ std::vector<NodePtr> merge_interfacing_parts(std::vector<NodePtr> leaves, const 
 
 // A set of leaves: bit i stands for the i-th.
 using LeafSet = std::uint64_t;
+
+// The input piece a leaf lies in (through the cut tree, then a union's input_piece).
+NodePtr input_piece_of(const NodePtr& leaf);
+// The leaves' indices by the input piece they lie in, pieces in order of first appearance.
+std::vector<std::pair<NodePtr, std::vector<std::size_t>>> leaves_by_input_piece(const std::vector<NodePtr>& leaves);
+
+// Some leaves of one input piece as the cells that piece makes when every plane of their ancestry
+// cuts it, each cell given to the leaf it lies in, so that the union of any of them can be glued.
+class LeafCells {
+ public:
+  // None when a cut fails, some cell fits none of the leaves, or there are more than 64 leaves.
+  static std::optional<LeafCells> of(std::span<const NodePtr> leaves, const Node& piece,
+                                     const SearchSettings& settings);
+  std::size_t size() const { return around_.size(); }
+  LeafSet all() const { return size() == 64 ? ~LeafSet{0} : (LeafSet{1} << size()) - 1; }
+  // The leaves sharing a cap with leaf i.
+  LeafSet around(std::size_t i) const { return around_[i]; }
+  // The leaves of `set` glued into one closed mesh; none where they do not glue into one, or leave
+  // a needle triangle on a plane.
+  std::optional<Mesh> unite(LeafSet set) const;
+  // The planes of the ancestry of the leaves in `set`, once each.
+  std::vector<Plane> planes_of(LeafSet set) const;
+
+ private:
+  LeafCells(CellComplex complex, std::vector<int> owner, std::vector<std::vector<Plane>> leaf_planes,
+            double length_scale);
+  CellComplex complex_;
+  WeldedCells welded_;
+  std::vector<int> owner_;                      // per cell
+  std::vector<std::vector<Plane>> leaf_planes_;  // per leaf
+  std::vector<LeafSet> around_;                 // per leaf
+  double length_scale_ = 0.0;
+};
+
+// A union of leaves of `piece` as a node with no parent (printable or not, as judged from `hints`
+// then find_build_direction), bounded there by `planes`.
+std::shared_ptr<Node> union_node(Mesh mesh, const NodePtr& piece, std::vector<Plane> planes,
+                                 std::span<const Vec3> hints, const SearchSettings& settings);
 // The fewest of `groups` that cover `all` exactly, as indices into `groups`, ties to the cover met
 // first (each leaf's lowest-index group first); empty when none covers it. merge_interfacing_parts
 // groups a piece's leaves with it, every leaf being a group of its own.
