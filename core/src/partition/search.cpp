@@ -739,8 +739,9 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
   auto parts_of = [&](std::vector<NodePtr> leaves) {
     return settings.count_merged_parts ? merged_leaves(std::move(leaves), settings) : leaves;
   };
-  std::vector<NodePtr> parts = parts_of(std::move(partition.leaves));
+  std::vector<NodePtr> parts = parts_of(partition.leaves);
   std::set<std::vector<const Node*>> tried;  // groups searched, by their parts
+  bool replaced_any = false;
   for (bool improved = true; improved && budget > 0;) {
     improved = false;
     struct Group {
@@ -798,10 +799,10 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
       if (improved_when) *improved_when = when;
       parts = std::move(replaced);
       partition.parts = static_cast<int>(parts.size());
-      improved = true;
+      improved = replaced_any = true;
     }
   }
-  partition.leaves = std::move(parts);
+  if (replaced_any) partition.leaves = std::move(parts);
   return partition;
 }
 

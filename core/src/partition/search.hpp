@@ -145,8 +145,8 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
 // one piece and searched alone with a share of `budget` cuts (split_pieces holds only pieces of
 // the cut tree; three parts of different branches may make two): a group that prints whole, or
 // that its search splits into fewer parts, is replaced when the whole partition then makes fewer
-// parts, and the groups of the new parts are visited while that helps and cuts remain. The
-// partition returned holds its parts as merged (merged_leaves, when settings.count_merged_parts).
+// parts, and the groups of the new parts are visited while that helps and cuts remain. A partition
+// that changed holds its parts as merged (merged_leaves, when settings.count_merged_parts).
 // `stream` and `improved_when` as for search_pieces_again.
 FoundPartition search_groups_again(FoundPartition partition, const PartitionOptions& options,
                                    const SearchSettings& settings, int budget, std::uint32_t& stream,

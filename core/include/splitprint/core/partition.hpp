@@ -84,6 +84,8 @@ struct PartitionPart {
 struct PartitionResult {
   std::vector<PartitionPart> parts;  // empty when no support-free partition was found
   int cuts = 0;                      // plane cuts the search performed (both searches under RidgeRule::prefer)
+  // The parts as the search left them, before §4.5's merges; after a group of parts was searched
+  // again (which merges the rest to count them), as that left them.
   int parts_before_post_processing = 0;
   double seconds = 0.0;
   // When the search found the partition it kept (before post-processing), in seconds from the start;
