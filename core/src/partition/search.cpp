@@ -784,7 +784,8 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
         const int share = budget / static_cast<int>(groups.size() - k);
         const int cuts_before = result.cuts;
         found = search_partition({united}, options, piece_settings, share, stream++,
-                                 share_progress(options, cuts_before, share, total, "a group of 3 parts alone"),
+                                 share_progress(options, cuts_before, share, total,
+                                                "a group of " + std::to_string(kGroupSize) + " parts alone"),
                                  result, &when);
         budget -= result.cuts - cuts_before;
         if (found.empty() || found.leaves.size() >= group.members.size()) continue;
