@@ -200,22 +200,34 @@ struct TipCandidate {
 
 // Volume of the solid on the side {n·x > offset} of a plane, in the component holding a point:
 // counted on a coarse voxel grid (6-connected), as the growth's own estimate also counts faces it
-// reached across the plane in other components.
+// reached across the plane in other components. Each tip asks for some fifty planes, so the flood
+// fill runs over the grid's inside runs along x rather than voxel by voxel: the side a voxel lies on
+// changes at most once along a run (n·centre is monotone in x), so a run's kept voxels are one
+// interval, found by bisection with the same test a voxel-by-voxel fill would make.
 class SideVolume {
  public:
-  explicit SideVolume(const Mesh& part)
-      : grid_(voxelise(part, kVolumeResolution)), stamp_(grid_.size(), 0), judged_(grid_.size(), 0) {}
+  explicit SideVolume(const Mesh& part) : grid_(voxelise(part, kVolumeResolution)) {
+    const VoxelCoord& d = grid_.dims();
+    row_first_run_.reserve(static_cast<std::size_t>(d[1]) * d[2] + 1);
+    for (int z = 0; z < d[2]; ++z) {
+      for (int y = 0; y < d[1]; ++y) {
+        row_first_run_.push_back(static_cast<std::uint32_t>(runs_.size()));
+        for (int x = 0; x < d[0]; ++x) {
+          if (!grid_.inside(VoxelCoord{x, y, z})) continue;
+          const int first = x;
+          while (x + 1 < d[0] && grid_.inside(VoxelCoord{x + 1, y, z})) ++x;
+          runs_.push_back({first, x, y, z});
+        }
+      }
+    }
+    row_first_run_.push_back(static_cast<std::uint32_t>(runs_.size()));
+    kept_.resize(runs_.size());
+    visited_.assign(runs_.size(), 0);
+  }
 
   double operator()(const Vec3& point, const Vec3& n, double offset) {
     ++pass_;
-    // Each voxel is asked about by all its neighbours; its side of the plane is computed once.
-    const std::uint32_t kept = 2 * pass_, dropped = 2 * pass_ + 1;
-    auto keep = [&](const VoxelCoord& c) {
-      if (!grid_.inside(c)) return false;
-      std::uint32_t& judged = judged_[grid_.index(c)];
-      if (judged != kept && judged != dropped) judged = n.dot(grid_.centre(c)) > offset ? kept : dropped;
-      return judged == kept;
-    };
+    auto keep = [&](const VoxelCoord& c) { return grid_.inside(c) && n.dot(grid_.centre(c)) > offset; };
     // The point lies just inside the surface: start from the nearest kept voxel around it.
     const VoxelCoord p = grid_.voxel_of(point);
     std::optional<VoxelCoord> start;
@@ -225,30 +237,89 @@ class SideVolume {
       if (!start && keep(c)) start = c;
     }
     if (!start) return 0.0;
-    queue_.assign(1, *start);
-    stamp_[grid_.index(*start)] = pass_;
+    const std::uint32_t start_run = run_holding(*start);
+    queue_.assign(1, start_run);
+    visited_[start_run] = pass_;
+    kept_interval(start_run, n, offset);
+    std::size_t count = 0;
+    const VoxelCoord& d = grid_.dims();
     for (std::size_t head = 0; head < queue_.size(); ++head) {
-      const VoxelCoord c = queue_[head];
-      for (int axis = 0; axis < 3; ++axis) {
-        for (int step : {-1, 1}) {
-          VoxelCoord nb = c;
-          nb[axis] += step;
-          if (!keep(nb) || stamp_[grid_.index(nb)] == pass_) continue;
-          stamp_[grid_.index(nb)] = pass_;
-          queue_.push_back(nb);
+      const Run& run = runs_[queue_[head]];
+      const Interval kept = kept_[queue_[head]].interval;
+      count += static_cast<std::size_t>(kept.last - kept.first + 1);
+      const std::array<std::array<int, 2>, 4> rows{
+          {{run.y - 1, run.z}, {run.y + 1, run.z}, {run.y, run.z - 1}, {run.y, run.z + 1}}};
+      for (const auto& [y, z] : rows) {
+        if (y < 0 || z < 0 || y >= d[1] || z >= d[2]) continue;
+        const std::size_t row = static_cast<std::size_t>(z) * d[1] + y;
+        for (std::uint32_t r = row_first_run_[row]; r < row_first_run_[row + 1]; ++r) {
+          if (runs_[r].first > kept.last) break;  // runs lie in x order
+          if (visited_[r] == pass_ || runs_[r].last < kept.first) continue;
+          const Interval other = kept_interval(r, n, offset);
+          if (other.first > other.last || other.last < kept.first || other.first > kept.last) continue;
+          visited_[r] = pass_;
+          queue_.push_back(r);
         }
       }
     }
-    return static_cast<double>(queue_.size()) * grid_.voxel_volume();
+    return static_cast<double>(count) * grid_.voxel_volume();
   }
 
  private:
+  struct Run {
+    int first, last, y, z;  // inside voxels x = first..last of row (y, z)
+  };
+  struct Interval {
+    int first, last;  // empty when first > last
+  };
+  struct KeptCache {
+    std::uint32_t pass = 0;
+    Interval interval{};
+  };
+
+  std::uint32_t run_holding(const VoxelCoord& c) const {
+    const std::size_t row = static_cast<std::size_t>(c[2]) * grid_.dims()[1] + c[1];
+    std::uint32_t r = row_first_run_[row];
+    while (runs_[r].last < c[0]) ++r;
+    return r;
+  }
+
+  // The voxels of run r on the kept side of the plane, computed once per pass.
+  Interval kept_interval(std::uint32_t r, const Vec3& n, double offset) {
+    KeptCache& cache = kept_[r];
+    if (cache.pass == pass_) return cache.interval;
+    const Run& run = runs_[r];
+    auto kept = [&](int x) { return n.dot(grid_.centre(VoxelCoord{x, run.y, run.z})) > offset; };
+    Interval interval{run.first, run.last};
+    if (n.x() > 0.0) {  // kept from some x on
+      int lo = run.first, hi = run.last + 1;
+      while (lo < hi) {
+        const int mid = lo + (hi - lo) / 2;
+        kept(mid) ? hi = mid : lo = mid + 1;
+      }
+      interval.first = lo;
+    } else if (n.x() < 0.0) {  // kept up to some x
+      int lo = run.first - 1, hi = run.last;
+      while (lo < hi) {
+        const int mid = hi - (hi - lo) / 2;
+        kept(mid) ? lo = mid : hi = mid - 1;
+      }
+      interval.last = lo;
+    } else if (!kept(run.first)) {
+      interval = {run.first, run.first - 1};
+    }
+    cache = {pass_, interval};
+    return interval;
+  }
+
   static constexpr int kVolumeResolution = 64;
   VoxelGrid grid_;
-  std::vector<std::uint32_t> stamp_;   // == pass_: reached by this pass's flood fill
-  std::vector<std::uint32_t> judged_;  // 2·pass_ (+1): kept (dropped) by this pass's plane
+  std::vector<Run> runs_;                     // every row's inside runs, rows in index order
+  std::vector<std::uint32_t> row_first_run_;  // row (y, z) holds runs [row_first_run_[z·ny + y], next row's)
+  std::vector<KeptCache> kept_;               // per run
+  std::vector<std::uint32_t> visited_;        // == pass_: reached by this pass's fill
   std::uint32_t pass_ = 0;
-  std::vector<VoxelCoord> queue_;
+  std::vector<std::uint32_t> queue_;
 };
 
 }  // namespace
