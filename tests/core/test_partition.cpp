@@ -612,6 +612,19 @@ QuarteredBeam quartered_beam(const SearchSettings& settings) {
   return t;
 }
 
+// A piece searched alone replaces its parts only with fewer, so its search goes no deeper than
+// that many cuts; its leaves are not merged with the rest's there.
+TEST(SearchAlone, DepthBoundKeepsToFewerParts) {
+  SearchSettings settings = strict_settings(135, i_beam(), 300);
+  settings.count_merged_parts = true;
+  ASSERT_EQ(settings.params.max_depth, 15);
+  EXPECT_EQ(alone(settings, 3).params.max_depth, 1);
+  EXPECT_EQ(alone(settings, 6).params.max_depth, 4);
+  EXPECT_EQ(alone(settings, 40).params.max_depth, 15);
+  EXPECT_FALSE(alone(settings, 3).count_merged_parts);
+  EXPECT_EQ(alone(settings, 3).cut_budget, settings.cut_budget);
+}
+
 // Merges aside (count_merged_parts off), three parts that share caps are glued and searched as
 // one piece: lower flange, stem and half the upper flange make two parts, so the beam three.
 TEST(SearchGroupsAgain, ThreePartsOfDifferentCutsSearchedAsOneMakeTwo) {

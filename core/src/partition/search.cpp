@@ -683,20 +683,20 @@ ProgressCallback share_progress(const PartitionOptions& options, int cuts_before
   };
 }
 
-// Settings for searching a piece alone: its leaves cannot be merged with the rest's there.
-SearchSettings alone(const SearchSettings& settings) {
+}  // namespace
+
+SearchSettings alone(const SearchSettings& settings, std::size_t parts) {
   SearchSettings piece_settings = settings;
   piece_settings.count_merged_parts = false;
+  // Every cut adds a part at least, so a partition deeper than parts - 2 cuts cannot replace them.
+  piece_settings.params.max_depth = std::min(settings.params.max_depth, std::max(1, static_cast<int>(parts) - 2));
   return piece_settings;
 }
-
-}  // namespace
 
 FoundPartition search_pieces_again(FoundPartition partition, const PartitionOptions& options,
                                    const SearchSettings& settings, int budget, std::uint32_t& stream,
                                    PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
   const double total = result.cuts + budget;  // progress counts the whole budget
-  const SearchSettings piece_settings = alone(settings);
   std::vector<NodePtr>& leaves = partition.leaves;
   for (bool improved = true; improved && budget > 0;) {
     improved = false;
@@ -712,7 +712,7 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
           share_progress(options, cuts_before, share, total, "a piece of " + std::to_string(parts) + " parts alone");
       std::chrono::steady_clock::time_point when{};
       const FoundPartition found =
-          search_partition({pieces[k].first}, options, piece_settings, share, stream++, progress, result, &when);
+          search_partition({pieces[k].first}, options, alone(settings, parts), share, stream++, progress, result, &when);
       budget -= result.cuts - cuts_before;
       if (found.empty() || found.leaves.size() >= parts) continue;
       std::vector<NodePtr> replaced = leaves;
@@ -735,7 +735,7 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
                                    PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
   constexpr int kGroupSize = 3;
   const double total = result.cuts + budget;
-  const SearchSettings piece_settings = alone(settings);
+  const SearchSettings piece_settings = alone(settings, kGroupSize);
   auto parts_of = [&](std::vector<NodePtr> leaves) {
     return settings.count_merged_parts ? merged_leaves(std::move(leaves), settings) : leaves;
   };

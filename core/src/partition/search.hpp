@@ -130,6 +130,11 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
 // three parts: each with its leaf count, fewest first (ties: larger volume first).
 std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& leaves);
 
+// Settings for searching a piece of `parts` parts alone, where only fewer parts can replace them:
+// its leaves are not merged with the rest's there, and the depth bound keeps to partitions of fewer
+// parts (a piece of three: one cut).
+SearchSettings alone(const SearchSettings& settings, std::size_t parts);
+
 // Searches each of split_pieces again, alone, sharing `budget` cuts (the whole model's search
 // spread its cuts over every piece at once): a piece that a new search splits into fewer parts has
 // its leaves replaced when the whole partition then makes fewer parts (merges counted as
