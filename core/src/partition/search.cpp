@@ -248,7 +248,7 @@ class Search {
               }
             }
           }
-        } else {
+        } else if (may_improve(next)) {
           recurse(next, depth + 1);
         }
       }
@@ -306,10 +306,22 @@ class Search {
     return proposal ? *proposal : random_plane(part.mesh, rng_);
   }
 
-  // The parts a complete partition makes. Merges are counted where they could make it the best:
-  // merging takes up to a tenth of a second and seldom saves more than three parts.
+  // Merging takes up to a tenth of a second and seldom saves more than this many parts.
+  static constexpr std::size_t kMergeSavings = 3;
+
+  // Whether a partition completed from `parts` can count fewer parts than the best so far: each
+  // piece that does not print will make two parts at least, and count_parts counts a partition
+  // kMergeSavings or more above the best as cut. Below a branch that cannot, the cuts only spend time.
+  bool may_improve(const std::vector<NodePtr>& parts) const {
+    if (outcome_.improvements.empty()) return true;
+    std::size_t fewest = 0;
+    for (const NodePtr& part : parts) fewest += part->printable() ? 1 : 2;
+    const auto best = static_cast<std::size_t>(outcome_.improvements.back().partition.parts);
+    return fewest < (settings_.count_merged_parts ? best + kMergeSavings : best);
+  }
+
+  // The parts a complete partition makes. Merges are counted where they could make it the best.
   int count_parts(const std::vector<NodePtr>& leaves) const {
-    constexpr std::size_t kMergeSavings = 3;
     const std::size_t cut = leaves.size();
     if (!settings_.count_merged_parts || static_cast<int>(cut) <= fewest_possible_) return static_cast<int>(cut);
     if (!outcome_.improvements.empty() &&
