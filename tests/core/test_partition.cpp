@@ -612,6 +612,18 @@ QuarteredBeam quartered_beam(const SearchSettings& settings) {
   return t;
 }
 
+TEST(FewestPartsFrom, OneForEachPieceThatPrintsTwoForEachThatDoesNot) {
+  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const NodePtr block = make_node(box(10, 10, 10), std::nullopt, settings);
+  const NodePtr beam = make_node(i_beam(), std::nullopt, settings);
+  ASSERT_TRUE(block->printable());
+  ASSERT_FALSE(beam->printable());
+  EXPECT_EQ(fewest_parts_from({}), 0u);
+  EXPECT_EQ(fewest_parts_from({block}), 1u);
+  EXPECT_EQ(fewest_parts_from({beam}), 2u);
+  EXPECT_EQ(fewest_parts_from({block, beam, block}), 4u);
+}
+
 // A piece searched alone replaces its parts only with fewer, so its search goes no deeper than
 // that many cuts; its leaves are not merged with the rest's there.
 TEST(SearchAlone, DepthBoundKeepsToFewerParts) {

@@ -282,8 +282,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
       return partition::search_partition(roots, options, settings, left(), stream++, progress_from_here(), result,
                                          &best_when);
     }
-    int fewest_possible = 0;  // a piece that does not print whole makes two parts at least
-    for (const auto& root : roots) fewest_possible += root->printable() ? 1 : 2;
+    const int fewest_possible = static_cast<int>(partition::fewest_parts_from(roots));
     if (best.parts <= fewest_possible) return best;
     best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
     if (best.parts > fewest_possible) {

@@ -194,8 +194,7 @@ class Search {
           {0, {roots, static_cast<int>(roots.size())}, std::chrono::steady_clock::now()});
       return outcome_;
     }
-    // A piece that does not print whole needs at least two parts.
-    for (const NodePtr& root : roots) fewest_possible_ += root->printable() ? 1 : 2;
+    fewest_possible_ = static_cast<int>(fewest_parts_from(roots));
     // One search ends when it backtracks out of depth 0; restart until the cut budget is spent
     // (when asked to), keeping the best partition and its depth bound.
     do {
@@ -309,15 +308,12 @@ class Search {
   // Merging takes up to a tenth of a second and seldom saves more than this many parts.
   static constexpr std::size_t kMergeSavings = 3;
 
-  // Whether a partition completed from `parts` can count fewer parts than the best so far: each
-  // piece that does not print will make two parts at least, and count_parts counts a partition
-  // kMergeSavings or more above the best as cut. Below a branch that cannot, the cuts only spend time.
+  // Whether a partition completed from `parts` can count fewer parts than the best so far:
+  // count_parts counts a partition kMergeSavings or more above the best as cut. Below a branch that cannot, the cuts only spend time.
   bool may_improve(const std::vector<NodePtr>& parts) const {
     if (outcome_.improvements.empty()) return true;
-    std::size_t fewest = 0;
-    for (const NodePtr& part : parts) fewest += part->printable() ? 1 : 2;
     const auto best = static_cast<std::size_t>(outcome_.improvements.back().partition.parts);
-    return fewest < (settings_.count_merged_parts ? best + kMergeSavings : best);
+    return fewest_parts_from(parts) < (settings_.count_merged_parts ? best + kMergeSavings : best);
   }
 
   // The parts a complete partition makes. Merges are counted where they could make it the best.
@@ -696,6 +692,12 @@ ProgressCallback share_progress(const PartitionOptions& options, int cuts_before
 }
 
 }  // namespace
+
+std::size_t fewest_parts_from(const std::vector<NodePtr>& pieces) {
+  std::size_t fewest = 0;
+  for (const NodePtr& piece : pieces) fewest += piece->printable() ? 1 : 2;
+  return fewest;
+}
 
 SearchSettings alone(const SearchSettings& settings, std::size_t parts) {
   SearchSettings piece_settings = settings;

@@ -130,6 +130,10 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
 // three parts: each with its leaf count, fewest first (ties: larger volume first).
 std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& leaves);
 
+// The fewest parts a partition completed from `pieces` can make (merges aside): one for each piece
+// that prints, two at least for each that does not.
+std::size_t fewest_parts_from(const std::vector<NodePtr>& pieces);
+
 // Settings for searching a piece of `parts` parts alone, where only fewer parts can replace them:
 // its leaves are not merged with the rest's there, and the depth bound keeps to partitions of fewer
 // parts (a piece of three: one cut).
