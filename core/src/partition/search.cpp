@@ -309,7 +309,8 @@ class Search {
   static constexpr std::size_t kMergeSavings = 3;
 
   // Whether a partition completed from `parts` can count fewer parts than the best so far:
-  // count_parts counts a partition kMergeSavings or more above the best as cut. Below a branch that cannot, the cuts only spend time.
+  // count_parts counts a partition kMergeSavings or more above the best as cut. Below a branch
+  // that cannot, the cuts only spend time.
   bool may_improve(const std::vector<NodePtr>& parts) const {
     if (outcome_.improvements.empty()) return true;
     const auto best = static_cast<std::size_t>(outcome_.improvements.back().partition.parts);

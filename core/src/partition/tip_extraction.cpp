@@ -227,7 +227,7 @@ class SideVolume {
 
   double operator()(const Vec3& point, const Vec3& n, double offset) {
     ++pass_;
-    auto keep = [&](const VoxelCoord& c) { return grid_.inside(c) && n.dot(grid_.centre(c)) > offset; };
+    auto keep = [&](const VoxelCoord& c) { return grid_.inside(c) && on_kept_side(c, n, offset); };
     // The point lies just inside the surface: start from the nearest kept voxel around it.
     const VoxelCoord p = grid_.voxel_of(point);
     std::optional<VoxelCoord> start;
@@ -240,12 +240,11 @@ class SideVolume {
     const std::uint32_t start_run = run_holding(*start);
     queue_.assign(1, start_run);
     visited_[start_run] = pass_;
-    kept_interval(start_run, n, offset);
     std::size_t count = 0;
     const VoxelCoord& d = grid_.dims();
     for (std::size_t head = 0; head < queue_.size(); ++head) {
       const Run& run = runs_[queue_[head]];
-      const Interval kept = kept_[queue_[head]].interval;
+      const Interval kept = kept_interval(queue_[head], n, offset);
       count += static_cast<std::size_t>(kept.last - kept.first + 1);
       const std::array<std::array<int, 2>, 4> rows{
           {{run.y - 1, run.z}, {run.y + 1, run.z}, {run.y, run.z - 1}, {run.y, run.z + 1}}};
@@ -277,6 +276,11 @@ class SideVolume {
     Interval interval{};
   };
 
+  // The one test of a voxel's side: the bisection below relies on making exactly the voxel fill's.
+  bool on_kept_side(const VoxelCoord& c, const Vec3& n, double offset) const {
+    return n.dot(grid_.centre(c)) > offset;
+  }
+
   std::uint32_t run_holding(const VoxelCoord& c) const {
     const std::size_t row = static_cast<std::size_t>(c[2]) * grid_.dims()[1] + c[1];
     std::uint32_t r = row_first_run_[row];
@@ -289,7 +293,7 @@ class SideVolume {
     KeptCache& cache = kept_[r];
     if (cache.pass == pass_) return cache.interval;
     const Run& run = runs_[r];
-    auto kept = [&](int x) { return n.dot(grid_.centre(VoxelCoord{x, run.y, run.z})) > offset; };
+    auto kept = [&](int x) { return on_kept_side(VoxelCoord{x, run.y, run.z}, n, offset); };
     Interval interval{run.first, run.last};
     if (n.x() > 0.0) {  // kept from some x on
       int lo = run.first, hi = run.last + 1;
