@@ -638,7 +638,9 @@ TEST(SearchAlone, DepthBoundKeepsToFewerParts) {
 }
 
 // Merges aside (count_merged_parts off), three parts that share caps are glued and searched as
-// one piece: lower flange, stem and half the upper flange make two parts, so the beam three.
+// one piece: lower flange, stem and half the upper flange make two parts, so the beam three. Both
+// groups of that kind are searched at once (two threads); the second, whose parts the first took,
+// is left alone: the volumes add up to the beam's once.
 TEST(SearchGroupsAgain, ThreePartsOfDifferentCutsSearchedAsOneMakeTwo) {
   const SearchSettings settings = strict_settings(135, i_beam(), 300);
   ASSERT_FALSE(settings.count_merged_parts);
@@ -670,6 +672,42 @@ TEST(SearchGroupsAgain, ThreePartsOfDifferentCutsSearchedAsOneMakeTwo) {
   const FoundPartition same = search_groups_again(found, options, settings, 300, stream, again);
   EXPECT_EQ(same.leaves, found.leaves);
   EXPECT_EQ(again.cuts, 0);
+}
+
+// The groups' and pieces' searches run side by side, one thread each; which ends first changes
+// nothing: their results are taken in search order, and their random streams are numbered so.
+TEST(SearchAlone, SideBySideSearchesGiveTheSameResultEveryTime) {
+  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  PartitionOptions options;
+  options.threads = 2;
+  auto same = [](const FoundPartition& a, const FoundPartition& b) {
+    ASSERT_EQ(a.parts, b.parts);
+    ASSERT_EQ(a.leaves.size(), b.leaves.size());
+    for (std::size_t i = 0; i < a.leaves.size(); ++i) {
+      EXPECT_EQ(a.leaves[i]->mesh.n_faces(), b.leaves[i]->mesh.n_faces());
+      EXPECT_DOUBLE_EQ(signed_volume(a.leaves[i]->mesh), signed_volume(b.leaves[i]->mesh));
+    }
+  };
+  const QuarteredBeam quartered = quartered_beam(settings);
+  const SlicedBeam sliced = sliced_beam(settings);
+  std::vector<FoundPartition> groups, pieces;
+  std::vector<int> group_cuts, piece_cuts;
+  for (int run = 0; run < 3; ++run) {
+    PartitionResult result;
+    std::uint32_t stream = 0;
+    groups.push_back(search_groups_again({quartered.leaves, 4}, options, settings, 300, stream, result));
+    group_cuts.push_back(result.cuts);
+    PartitionResult piece_result;
+    stream = 0;
+    pieces.push_back(search_pieces_again({sliced.leaves, 3}, options, settings, 300, stream, piece_result));
+    piece_cuts.push_back(piece_result.cuts);
+  }
+  for (int run = 1; run < 3; ++run) {
+    same(groups[0], groups[static_cast<std::size_t>(run)]);
+    same(pieces[0], pieces[static_cast<std::size_t>(run)]);
+    EXPECT_EQ(group_cuts[0], group_cuts[static_cast<std::size_t>(run)]);
+    EXPECT_EQ(piece_cuts[0], piece_cuts[static_cast<std::size_t>(run)]);
+  }
 }
 
 // Without restarts a thread's search ends where it backtracks out of depth 0, as the paper's does:

@@ -11,6 +11,7 @@
 #include <splitprint/core/plane_cut.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <future>
@@ -577,6 +578,11 @@ const SearchOutcome::Improvement* SearchOutcome::best_within(int cut_limit) cons
   return best;
 }
 
+int search_threads(const PartitionOptions& options) {
+  return std::max(1, options.threads > 0 ? options.threads
+                                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+}
+
 SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
                          SearchMonitor& monitor) {
   Search search(settings, rng, monitor);
@@ -587,8 +593,7 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
                                 const SearchSettings& base_settings, int budget, std::uint32_t stream,
                                 const ProgressCallback& progress, PartitionResult& result,
                                 std::chrono::steady_clock::time_point* found_when) {
-  const int threads = std::max(
-      1, options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  const int threads = search_threads(options);
   SearchMonitor monitor;
   std::vector<std::future<SearchOutcome>> searches;
   for (int t = 0; t < threads; ++t) {
@@ -692,6 +697,62 @@ ProgressCallback share_progress(const PartitionOptions& options, int cuts_before
   };
 }
 
+// One search of a piece (or a group glued into one piece) alone, over its share of the cuts.
+struct AloneSearch {
+  NodePtr piece;
+  SearchSettings settings;
+  int share = 0;
+  std::uint32_t stream = 0;
+};
+
+struct AloneOutcome {
+  FoundPartition found;
+  int cuts = 0;
+  std::chrono::steady_clock::time_point when{};
+};
+
+// The searches at once, one search thread each. A piece searched alone goes only as deep as fewer
+// parts need, often one cut; there two threads on one piece mostly try the same primitives in
+// other orders, and one of them stands idle once the other is done. `progress` follows the first
+// search; when it cancels, every search stops and Cancelled reaches the caller.
+std::vector<AloneOutcome> search_alone_at_once(const std::vector<AloneSearch>& searches, const PartitionOptions& options,
+                                               const ProgressCallback& progress) {
+  std::atomic<bool> cancelled{false};
+  PartitionOptions one_thread = options;
+  one_thread.threads = 1;
+  std::vector<std::future<AloneOutcome>> running;
+  for (std::size_t j = 0; j < searches.size(); ++j) {
+    ProgressCallback report = [&cancelled](double, std::string_view) { return !cancelled.load(); };
+    if (j == 0 && progress) {
+      report = [&cancelled, &progress](double fraction, std::string_view stage) {
+        if (cancelled.load() || !progress(fraction, stage)) cancelled = true;
+        return !cancelled.load();
+      };
+    }
+    running.push_back(std::async(std::launch::async, [&searches, &one_thread, j, report] {
+      const AloneSearch& search = searches[j];
+      AloneOutcome outcome;
+      PartitionResult counted;
+      outcome.found = search_partition({search.piece}, one_thread, search.settings, search.share, search.stream,
+                                       report, counted, &outcome.when);
+      outcome.cuts = counted.cuts;
+      return outcome;
+    }));
+  }
+  std::vector<AloneOutcome> outcomes;
+  std::exception_ptr failure;
+  for (auto& search : running) {
+    try {
+      outcomes.push_back(search.get());
+    } catch (...) {
+      cancelled = true;
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  if (failure) std::rethrow_exception(failure);
+  return outcomes;
+}
+
 }  // namespace
 
 std::size_t fewest_parts_from(const std::vector<NodePtr>& pieces) {
@@ -712,34 +773,50 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
                                    const SearchSettings& settings, int budget, std::uint32_t& stream,
                                    PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
   const double total = result.cuts + budget;  // progress counts the whole budget
+  const auto threads = static_cast<std::size_t>(search_threads(options));
   std::vector<NodePtr>& leaves = partition.leaves;
   for (bool improved = true; improved && budget > 0;) {
     improved = false;
     const auto pieces = split_pieces(leaves);
-    for (std::size_t k = 0; k < pieces.size() && budget > 0; ++k) {
-      const Node* piece = pieces[k].first.get();
-      const auto inside = [piece](const NodePtr& leaf) { return descends_from(leaf, piece); };
-      const auto parts = static_cast<std::size_t>(std::count_if(leaves.begin(), leaves.end(), inside));
-      if (parts < 3) continue;  // a search of a piece inside it already made it fewer
+    auto leaves_in = [&](const Node* piece) {
+      return static_cast<std::size_t>(
+          std::count_if(leaves.begin(), leaves.end(), [piece](const NodePtr& leaf) { return descends_from(leaf, piece); }));
+    };
+    for (std::size_t k = 0; k < pieces.size() && budget > 0;) {
+      // The next pieces of three parts or more (fewer: a search of a piece inside it made them so),
+      // as many as there are threads, each searched alone with the same share of the cuts.
       const int share = budget / static_cast<int>(pieces.size() - k);
+      std::vector<AloneSearch> searches;
+      std::size_t parts_first = 0;
+      for (; k < pieces.size() && searches.size() < threads; ++k) {
+        const std::size_t parts = leaves_in(pieces[k].first.get());
+        if (parts < 3) continue;
+        if (searches.empty()) parts_first = parts;
+        searches.push_back({pieces[k].first, alone(settings, parts), share, stream++});
+      }
+      if (searches.empty()) break;
       const int cuts_before = result.cuts;
-      const ProgressCallback progress =
-          share_progress(options, cuts_before, share, total, "a piece of " + std::to_string(parts) + " parts alone");
-      std::chrono::steady_clock::time_point when{};
-      const FoundPartition found =
-          search_partition({pieces[k].first}, options, alone(settings, parts), share, stream++, progress, result, &when);
+      std::vector<AloneOutcome> outcomes = search_alone_at_once(
+          searches, options,
+          share_progress(options, cuts_before, share, total, "a piece of " + std::to_string(parts_first) + " parts alone"));
+      for (const AloneOutcome& outcome : outcomes) result.cuts += outcome.cuts;
       budget -= result.cuts - cuts_before;
-      if (found.empty() || found.leaves.size() >= parts) continue;
-      std::vector<NodePtr> replaced = leaves;
-      std::erase_if(replaced, inside);
-      replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
-      const int replaced_parts = settings.count_merged_parts ? static_cast<int>(merged_leaves(replaced, settings).size())
-                                                             : static_cast<int>(replaced.size());
-      if (replaced_parts >= partition.parts) continue;  // the piece's fewer parts undid a merge
-      if (improved_when) *improved_when = when;
-      leaves = std::move(replaced);
-      partition.parts = replaced_parts;
-      improved = true;
+      // In search order; a piece whose leaves an earlier one replaced counts the leaves it holds now.
+      for (std::size_t j = 0; j < searches.size(); ++j) {
+        const FoundPartition& found = outcomes[j].found;
+        const Node* piece = searches[j].piece.get();
+        if (found.empty() || found.leaves.size() >= leaves_in(piece)) continue;
+        std::vector<NodePtr> replaced = leaves;
+        std::erase_if(replaced, [piece](const NodePtr& leaf) { return descends_from(leaf, piece); });
+        replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
+        const int replaced_parts = settings.count_merged_parts ? static_cast<int>(merged_leaves(replaced, settings).size())
+                                                               : static_cast<int>(replaced.size());
+        if (replaced_parts >= partition.parts) continue;  // the piece's fewer parts undid a merge
+        if (improved_when) *improved_when = outcomes[j].when;
+        leaves = std::move(replaced);
+        partition.parts = replaced_parts;
+        improved = true;
+      }
     }
   }
   return partition;
@@ -750,6 +827,7 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
                                    PartitionResult& result, std::chrono::steady_clock::time_point* improved_when) {
   constexpr int kGroupSize = 3;
   const double total = result.cuts + budget;
+  const auto threads = static_cast<std::size_t>(search_threads(options));
   const SearchSettings piece_settings = alone(settings, kGroupSize);
   auto parts_of = [&](std::vector<NodePtr> leaves) {
     return settings.count_merged_parts ? merged_leaves(std::move(leaves), settings) : leaves;
@@ -788,34 +866,58 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
         }
       }
     }
-    for (std::size_t k = 0; k < groups.size() && budget > 0 && !improved; ++k) {
-      Group& group = groups[k];
-      std::vector<Vec3> hints;
-      for (const NodePtr& member : group.members) hints.push_back(*member->build_direction);
-      const NodePtr united = union_node(std::move(group.mesh), group.piece, std::move(group.planes), hints, settings);
-      std::chrono::steady_clock::time_point when = std::chrono::steady_clock::now();
-      FoundPartition found{{united}, 1};
-      if (!united->printable()) {
-        const int share = budget / static_cast<int>(groups.size() - k);
-        const int cuts_before = result.cuts;
-        found = search_partition({united}, options, piece_settings, share, stream++,
-                                 share_progress(options, cuts_before, share, total,
-                                                "a group of " + std::to_string(kGroupSize) + " parts alone"),
-                                 result, &when);
-        budget -= result.cuts - cuts_before;
-        if (found.empty() || found.leaves.size() >= group.members.size()) continue;
+    for (std::size_t k = 0; k < groups.size() && budget > 0 && !improved;) {
+      // The next groups, as many as there are threads: each that does not print whole is searched
+      // alone, all with the same share of the cuts.
+      const std::size_t batch = std::min(threads, groups.size() - k);
+      const int share = budget / static_cast<int>(groups.size() - k);
+      std::vector<NodePtr> united(batch);
+      std::vector<AloneSearch> searches;
+      std::vector<std::size_t> searched;  // batch index of each search
+      for (std::size_t j = 0; j < batch; ++j) {
+        Group& group = groups[k + j];
+        std::vector<Vec3> hints;
+        for (const NodePtr& member : group.members) hints.push_back(*member->build_direction);
+        united[j] = union_node(std::move(group.mesh), group.piece, std::move(group.planes), hints, settings);
+        if (united[j]->printable()) continue;
+        searches.push_back({united[j], piece_settings, share, stream++});
+        searched.push_back(j);
       }
-      std::vector<NodePtr> replaced;
-      for (const NodePtr& part : parts) {
-        if (std::find(group.members.begin(), group.members.end(), part) == group.members.end()) replaced.push_back(part);
+      const auto found_whole = std::chrono::steady_clock::now();
+      const int cuts_before = result.cuts;
+      std::vector<AloneOutcome> outcomes = search_alone_at_once(
+          searches, options,
+          share_progress(options, cuts_before, share, total, "a group of " + std::to_string(kGroupSize) + " parts alone"));
+      for (const AloneOutcome& outcome : outcomes) result.cuts += outcome.cuts;
+      budget -= result.cuts - cuts_before;
+      // In group order; a group one before it in the batch took parts of is left for the next round.
+      for (std::size_t j = 0; j < batch; ++j) {
+        const Group& group = groups[k + j];
+        FoundPartition found{{united[j]}, 1};
+        std::chrono::steady_clock::time_point when = found_whole;
+        if (const auto at = std::find(searched.begin(), searched.end(), j); at != searched.end()) {
+          const AloneOutcome& outcome = outcomes[static_cast<std::size_t>(at - searched.begin())];
+          if (outcome.found.empty() || outcome.found.leaves.size() >= group.members.size()) continue;
+          found = outcome.found;
+          when = outcome.when;
+        }
+        const bool members_left = std::all_of(group.members.begin(), group.members.end(), [&](const NodePtr& member) {
+          return std::find(parts.begin(), parts.end(), member) != parts.end();
+        });
+        if (!members_left) continue;
+        std::vector<NodePtr> replaced;
+        for (const NodePtr& part : parts) {
+          if (std::find(group.members.begin(), group.members.end(), part) == group.members.end()) replaced.push_back(part);
+        }
+        replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
+        replaced = parts_of(std::move(replaced));
+        if (static_cast<int>(replaced.size()) >= partition.parts) continue;
+        if (improved_when) *improved_when = when;
+        parts = std::move(replaced);
+        partition.parts = static_cast<int>(parts.size());
+        improved = replaced_any = true;
       }
-      replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
-      replaced = parts_of(std::move(replaced));
-      if (static_cast<int>(replaced.size()) >= partition.parts) continue;
-      if (improved_when) *improved_when = when;
-      parts = std::move(replaced);
-      partition.parts = static_cast<int>(parts.size());
-      improved = replaced_any = true;
+      k += batch;
     }
   }
   if (replaced_any) partition.leaves = std::move(parts);

@@ -112,6 +112,9 @@ std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const Searc
 
 // Runs Algorithm 3, restarting until the cut budget is spent or monitor.stop_at_cut is reached.
 // The roots must be this thread's own.
+// The search threads options.threads asks for (0: one per core).
+int search_threads(const PartitionOptions& options);
+
 SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
                          SearchMonitor& monitor);
 
