@@ -5,6 +5,7 @@
 // piece.
 
 #include "search.hpp"
+#include "task_pool.hpp"
 #include "union_cut.hpp"
 
 #include <splitprint/core/errors.hpp>
@@ -134,7 +135,32 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
   }
   std::unordered_set<LeafSet> tried;
   int unions = 0;
-  for (std::size_t g = 1; g < groups.size() && unions < kMaxUnionsTried; ++g) {
+  // The pairs of leaves come first and do not depend on each other's outcome, so they are tried
+  // side by side; what they add is taken in the order the loop below would have found it.
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t g = 1; g < own.size() && static_cast<int>(pairs.size()) < kMaxUnionsTried; ++g) {
+    for (std::size_t h = 0; h < g && static_cast<int>(pairs.size()) < kMaxUnionsTried; ++h) {
+      const LeafSet set = groups[g] | groups[h];
+      if ((around[g] & groups[h]) == 0 || set == all) continue;
+      pairs.emplace_back(g, h);
+    }
+  }
+  std::vector<NodePtr> paired(pairs.size());
+  for_each_index(settings.ctx.pool, pairs.size(), [&](std::size_t k) {
+    const auto [g, h] = pairs[k];
+    paired[k] = unite(groups[g] | groups[h], {*nodes[g]->build_direction, *nodes[h]->build_direction});
+  });
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const auto [g, h] = pairs[k];
+    tried.insert(groups[g] | groups[h]);
+    ++unions;
+    if (paired[k]) {
+      groups.push_back(groups[g] | groups[h]);
+      around.push_back((around[g] | around[h]) & ~(groups[g] | groups[h]));
+      nodes.push_back(std::move(paired[k]));
+    }
+  }
+  for (std::size_t g = own.size(); g < groups.size() && unions < kMaxUnionsTried; ++g) {
     for (std::size_t h = 0; h < g && unions < kMaxUnionsTried; ++h) {
       const LeafSet a = groups[g], b = groups[h];
       const LeafSet set = a | b;

@@ -3,6 +3,7 @@
 
 #include "resting_regions.hpp"
 #include "search.hpp"
+#include "task_pool.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/partition.hpp>
@@ -251,6 +252,10 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   base_settings.bed = options.bed;
   base_settings.restart = options.restart_until_budget;
   base_settings.count_merged_parts = options.post_process;
+  // The search threads seldom finish together; while one searches alone, the pool's worker takes
+  // independent parts of its procedures, on the core that would otherwise stand idle.
+  partition::TaskPool pool(partition::search_threads(options));
+  base_settings.ctx.pool = &pool;
 
   PartitionResult result;
   std::uint32_t stream = 0;

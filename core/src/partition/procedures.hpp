@@ -42,11 +42,14 @@ struct CutProposal {
   double extracted_volume = 0.0;        // estimate, for ranking proposals
 };
 
+class TaskPool;
+
 struct ProcedureContext {
   double theta_crit_deg = 150.0;
   PrintabilityTolerance tolerance{};
   double model_size = 1.0;  // longest side of the whole model, for relative tolerances
   bool unite_sub_parts = true;  // base extraction's union (PartitionOptions::unite_sub_parts)
+  TaskPool* pool = nullptr;     // helps with a procedure's independent parts; null: one thread
 };
 
 inline std::array<Vec3, 3> triangle_corners(const Mesh& mesh, Mesh::FaceHandle f) {

@@ -3,6 +3,7 @@
 #include "search.hpp"
 
 #include "resting_regions.hpp"
+#include "task_pool.hpp"
 #include "union_cut.hpp"
 
 #include <splitprint/core/errors.hpp>
@@ -116,16 +117,22 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     return {node};
   }
   std::vector<NodePtr> pieces;
-  for (std::size_t i = 0; i < count; ++i) {
+  // Each piece's direction is an orientation search of its own, so the pieces are judged side by side.
+  std::vector<std::optional<Vec3>> directions(count);
+  for_each_index(settings.ctx.pool, count, [&](std::size_t i) {
     const bool extracted = i == cut.extracted;
-    Mesh& mesh = cut.meshes[i];
-    auto node = std::make_shared<Node>();
     std::vector<Vec3> hints;
     if (extracted && proposal.build_direction) hints.push_back(*proposal.build_direction);
     // A remainder often prints from its new cap, or the way the parent would have.
     const double side = extracted ? proposal.extracted_side : -proposal.extracted_side;
     hints.push_back(Vec3(proposal.plane.normal * side));
-    node->build_direction = printable_direction(mesh, hints, settings);
+    directions[i] = printable_direction(cut.meshes[i], hints, settings);
+  });
+  for (std::size_t i = 0; i < count; ++i) {
+    const bool extracted = i == cut.extracted;
+    Mesh& mesh = cut.meshes[i];
+    auto node = std::make_shared<Node>();
+    node->build_direction = directions[i];
     node->volume = signed_volume(mesh);
     node->mesh = std::move(mesh);
     node->parent = parent;
@@ -606,6 +613,7 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
       if (stream > 0) words.push_back(stream);
       std::seed_seq sequence(words.begin(), words.end());
       Rng rng(sequence);
+      const TaskPool::Searching searching(settings.ctx.pool);
       try {
         // The nodes cache primitives as the search finds them, so each thread searches its own.
         std::vector<NodePtr> own_roots;

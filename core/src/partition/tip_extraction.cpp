@@ -2,6 +2,7 @@
 // farthest base plane below a tip from which it prints.
 
 #include "partition/procedures.hpp"
+#include "partition/task_pool.hpp"
 #include "partition/voxel_grid.hpp"
 
 #include <algorithm>
@@ -356,12 +357,15 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
   };
   SideVolume side_volume(part);
   const FaceGraph graph(part);
-  auto printable_part = [&](const Vec3& n) {
+  // The growths are independent and take most of the time, so they run on the pool; the volumes
+  // (SideVolume keeps per-pass state) follow on this thread.
+  auto grow = [&](const Vec3& n) {
     double lowest = std::numeric_limits<double>::infinity();
     for (const Vec3& p : graph.points) lowest = std::min(lowest, n.dot(p));
-    TipCandidate c{n, grow_printable_region(graph, seeds, n, lowest - reach, -n, ctx)};
-    c.volume = side_volume(anchor_of(n), n, -c.growth.stop_height);
-    return c;
+    return TipCandidate{n, grow_printable_region(graph, seeds, n, lowest - reach, -n, ctx)};
+  };
+  auto measure = [&](TipCandidate& c) {
+    c.volume = side_volume(anchor_of(c.build_direction), c.build_direction, -c.growth.stop_height);
   };
   auto usable = [&](const TipCandidate& c) {
     return c.volume > 0.0 && c.build_direction.dot(anchor_of(c.build_direction)) > -c.growth.stop_height;
@@ -372,17 +376,18 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
   const Vec3 w = axis.cross(u);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   const double cos_cap = std::cos(radians(kCapHalfAngleDeg));
-  std::vector<TipCandidate> sampled;
-  sampled.reserve(kCapSamples);
-  sampled.push_back(printable_part(axis));
-  while (static_cast<int>(sampled.size()) < kCapSamples) {
+  std::vector<Vec3> normals{axis};
+  while (static_cast<int>(normals.size()) < kCapSamples) {
     // Uniform over the cap's area: cos(polar angle) uniform in [cos cap, 1].
     const double cos_t = 1.0 - uniform(rng) * (1.0 - cos_cap);
     const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
     const double phi = 2.0 * std::numbers::pi * uniform(rng);
     const Vec3 n = cos_t * axis + sin_t * (std::cos(phi) * u + std::sin(phi) * w);
-    sampled.push_back(printable_part(n.normalized()));
+    normals.push_back(n.normalized());
   }
+  std::vector<TipCandidate> sampled(normals.size());
+  for_each_index(ctx.pool, normals.size(), [&](std::size_t i) { sampled[i] = grow(normals[i]); });
+  for (TipCandidate& c : sampled) measure(c);
   auto by_volume = [&](const TipCandidate& a, const TipCandidate& b) {
     return usable(a) != usable(b) ? usable(a) : a.volume > b.volume;
   };
@@ -393,8 +398,11 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
     if (usable(c) && (!best || c.volume > best->volume)) best = c;
   };
   for (const TipCandidate& c : sampled) consider(c);
-  for (int r = 0; r < std::min(kRefinedCandidates, kCapSamples); ++r) {
-    TipCandidate current = sampled[static_cast<std::size_t>(r)];
+  // Each refinement follows its own candidate, so the chains run side by side.
+  const auto chains = static_cast<std::size_t>(std::min(kRefinedCandidates, kCapSamples));
+  std::vector<std::vector<TipCandidate>> refined(chains);
+  for_each_index(ctx.pool, chains, [&](std::size_t r) {
+    TipCandidate current = sampled[r];
     for (int step = 0; step < kRefinementSteps && current.growth.limiting_face; ++step) {
       // Tilt the build direction towards the limiting face's normal until it is within θcrit of it.
       const Vec3 limit_normal = face_unit_normal(part, *current.growth.limiting_face);
@@ -402,8 +410,14 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
           degrees(std::acos(std::clamp(current.build_direction.dot(limit_normal), -1.0, 1.0)));
       const double rotation = std::min(omega - ctx.theta_crit_deg, kMaxRotationDeg);
       if (rotation <= 1e-6) break;  // limited by an unsupported minimum, not by its angle
-      current = printable_part(rotate_towards(current.build_direction, limit_normal, rotation));
-      consider(current);
+      current = grow(rotate_towards(current.build_direction, limit_normal, rotation));
+      refined[r].push_back(current);
+    }
+  });
+  for (auto& chain : refined) {
+    for (TipCandidate& c : chain) {
+      measure(c);
+      consider(c);
     }
   }
   if (!best) return std::nullopt;

@@ -1,0 +1,102 @@
+#include "task_pool.hpp"
+
+#include <atomic>
+#include <exception>
+
+namespace splitprint::core::partition {
+
+struct TaskPool::Job {
+  const std::function<void(std::size_t)>* body = nullptr;
+  std::size_t n = 0;
+  std::atomic<std::size_t> next{0};
+  std::mutex mutex;
+  std::condition_variable finished;
+  std::size_t done = 0;  // calls returned, under mutex
+  std::exception_ptr failure;
+
+  // Takes indices until none is left; the job's owner waits for `done` to reach n.
+  void run() {
+    for (std::size_t i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
+      std::exception_ptr thrown;
+      try {
+        (*body)(i);
+      } catch (...) {
+        thrown = std::current_exception();
+      }
+      const std::lock_guard lock(mutex);
+      if (thrown && !failure) failure = thrown;
+      if (++done == n) finished.notify_all();
+    }
+  }
+};
+
+TaskPool::TaskPool(int threads) : threads_(threads) {
+  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
+}
+
+TaskPool::Searching::Searching(TaskPool* pool) : pool_(pool) {
+  if (pool_) ++pool_->searching_;
+}
+
+TaskPool::Searching::~Searching() {
+  if (pool_) --pool_->searching_;
+}
+
+TaskPool::~TaskPool() {
+  {
+    const std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  for (std::thread& t : workers_) t.join();
+}
+
+void TaskPool::work() {
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping, nothing left
+      job = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    job->run();
+  }
+}
+
+void TaskPool::for_each_index(std::size_t n, const std::function<void(std::size_t)>& body) {
+  if (n == 0) return;
+  if (workers_.empty() || n == 1 || searching_.load() >= threads_) {
+    for (std::size_t i = 0; i < n; ++i) body(i);
+    return;
+  }
+  auto job = std::make_shared<Job>();
+  job->body = &body;
+  job->n = n;
+  const std::size_t helpers = std::min(workers_.size(), n - 1);
+  {
+    const std::lock_guard lock(mutex_);
+    for (std::size_t i = 0; i < helpers; ++i) queue_.push_back(job);
+  }
+  if (helpers == 1) {
+    wake_.notify_one();
+  } else {
+    wake_.notify_all();
+  }
+  job->run();
+  std::unique_lock lock(job->mutex);
+  job->finished.wait(lock, [&] { return job->done == n; });
+  // A worker that takes the job later finds no index left and drops it; `body` is not touched then.
+  if (job->failure) std::rethrow_exception(job->failure);
+}
+
+void for_each_index(TaskPool* pool, std::size_t n, const std::function<void(std::size_t)>& body) {
+  if (pool != nullptr) {
+    pool->for_each_index(n, body);
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) body(i);
+}
+
+}  // namespace splitprint::core::partition

@@ -1,0 +1,79 @@
+// The partitioner's task pool: every index once, the first exception back to the caller, and its
+// worker only where a core has no search thread.
+
+#include "../../core/src/partition/task_pool.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+namespace splitprint::core::partition {
+namespace {
+
+TEST(TaskPool, CallsEveryIndexOnce) {
+  TaskPool pool(2);
+  std::vector<std::atomic<int>> calls(1000);
+  pool.for_each_index(calls.size(), [&](std::size_t i) { ++calls[i]; });
+  for (const auto& c : calls) EXPECT_EQ(c.load(), 1);
+  pool.for_each_index(0, [](std::size_t) { FAIL() << "no index to call"; });
+}
+
+TEST(TaskPool, RethrowsWhatACallThrew) {
+  TaskPool pool(2);
+  std::atomic<int> calls{0};
+  EXPECT_THROW(pool.for_each_index(50,
+                                   [&](std::size_t i) {
+                                     ++calls;
+                                     if (i == 17) throw std::runtime_error("index 17");
+                                   }),
+               std::runtime_error);
+  EXPECT_EQ(calls.load(), 50);  // the others still ran; the caller waited for them
+}
+
+// Two calls that each wait for the other to start can only finish on two threads.
+TEST(TaskPool, ItsWorkerHelpsWhileACoreHasNoSearch) {
+  TaskPool pool(2);
+  const TaskPool::Searching one(&pool);  // one search of two: a core is free
+  std::mutex mutex;
+  std::condition_variable both;
+  int started = 0;
+  std::set<std::thread::id> threads;
+  pool.for_each_index(2, [&](std::size_t) {
+    std::unique_lock lock(mutex);
+    threads.insert(std::this_thread::get_id());
+    ++started;
+    both.notify_all();
+    both.wait_for(lock, std::chrono::seconds(10), [&] { return started == 2; });
+  });
+  EXPECT_EQ(started, 2);
+  EXPECT_EQ(threads.size(), 2u);
+}
+
+TEST(TaskPool, KeepsToTheCallerWhileEveryCoreHasASearch) {
+  TaskPool pool(2);
+  const TaskPool::Searching one(&pool), two(&pool);
+  std::set<std::thread::id> threads;
+  pool.for_each_index(200, [&](std::size_t) { threads.insert(std::this_thread::get_id()); });  // one thread: no lock
+  ASSERT_EQ(threads.size(), 1u);
+  EXPECT_EQ(*threads.begin(), std::this_thread::get_id());
+}
+
+TEST(TaskPool, WithoutAPoolALoop) {
+  std::vector<std::size_t> order;
+  for_each_index(nullptr, 5, [&](std::size_t i) { order.push_back(i); });
+  EXPECT_EQ(order, (std::vector<std::size_t>{0, 1, 2, 3, 4}));
+  TaskPool single(1);  // one thread: no worker
+  order.clear();
+  single.for_each_index(3, [&](std::size_t i) { order.push_back(i); });
+  EXPECT_EQ(order, (std::vector<std::size_t>{0, 1, 2}));
+}
+
+}  // namespace
+}  // namespace splitprint::core::partition
