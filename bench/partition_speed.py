@@ -1,10 +1,12 @@
 #!/usr/bin/python3
-"""Times `splitprint partition` builds against each other on the same runs: one search thread and a
-fixed cut budget, so each build makes the same cuts; prints a table of the fastest user CPU seconds
-of several repetitions per build, and whether every build wrote the same parts as the first.
+"""Times `splitprint partition` builds against each other on the same runs: a fixed cut budget and
+seed, so builds that search alike make the same cuts; prints a table of the fastest seconds of
+several repetitions per build, and whether every build wrote the same parts as the first. With one
+search thread (the default) the seconds are user CPU time; with --threads 2 or more, wall time,
+which is what using several cores changes.
 
 usage: bench/partition_speed.py --cli OLD --cli NEW [--models fertility,helix,...] [--theta 150]
-                                [--cuts 300] [--seed 1] [--tolerance paper] [--repeat 3]
+                                [--cuts 300] [--seed 1] [--tolerance paper] [--repeat 3] [--threads 1]
 """
 import argparse
 import json
@@ -13,18 +15,24 @@ import resource
 import subprocess
 import sys
 import tempfile
+import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared")
 
 
 def run(cli, model, a, out):
-    """User CPU seconds of one partition run and its parts (file, volume, faces), or None."""
+    """Seconds of one partition run (user CPU for one thread, else wall) and its parts (file, volume,
+    faces), or None."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime
+    start = time.monotonic()
     cmd = [cli, "partition", model, "--theta", str(a.theta), "--size", "150", "--cuts", str(a.cuts),
-           "--seed", str(a.seed), "--threads", "1", "--tolerance", a.tolerance, "--out", out]
+           "--seed", str(a.seed), "--threads", str(a.threads), "--tolerance", a.tolerance, "--out", out]
     proc = subprocess.run(cmd, capture_output=True, text=True)
-    seconds = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime - before
+    if a.threads == 1:
+        seconds = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime - before
+    else:
+        seconds = time.monotonic() - start
     if proc.returncode != 0:
         return seconds, None
     spec = json.load(open(os.path.join(out, "partition.json")))
@@ -40,12 +48,14 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--tolerance", default="paper", choices=["strict", "paper"])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=1)
     a = ap.parse_args()
     if len(a.cli) < 2:
         ap.error("give --cli at least twice")
     names = [os.path.basename(c) for c in a.cli]
-    print(f"θcrit {a.theta:g}°, {a.cuts} cuts, seed {a.seed}, {a.tolerance} tolerance, one thread; "
-          f"fastest user seconds of {a.repeat}")
+    threads, clock = ("one thread", "user") if a.threads == 1 else (f"{a.threads} threads", "wall")
+    print(f"θcrit {a.theta:g}°, {a.cuts} cuts, seed {a.seed}, {a.tolerance} tolerance, {threads}; "
+          f"fastest {clock} seconds of {a.repeat}")
     print("| model | " + " | ".join(names) + " | " + " | ".join(f"{n} / {names[0]}" for n in names[1:]) +
           " | same parts |")
     print("|---" * (2 * len(names) + 1) + "|")
