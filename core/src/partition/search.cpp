@@ -719,15 +719,20 @@ struct AloneOutcome {
   std::chrono::steady_clock::time_point when{};
 };
 
-// The searches at once, one search thread each. A piece searched alone goes only as deep as fewer
-// parts need, often one cut; there two threads on one piece mostly try the same primitives in
-// other orders, and one of them stands idle once the other is done. `progress` follows the first
-// search; when it cancels, every search stops and Cancelled reaches the caller.
+// The searches at once (at most options' threads of them), the threads shared out among them. A
+// piece searched alone goes only as deep as fewer parts need, often one cut; there two threads on
+// one piece mostly try the same primitives in other orders, and one of them stands idle once the
+// other is done. `progress` follows the first search; when it cancels, every search stops and
+// Cancelled reaches the caller.
 std::vector<AloneOutcome> search_alone_at_once(const std::vector<AloneSearch>& searches, const PartitionOptions& options,
                                                const ProgressCallback& progress) {
   std::atomic<bool> cancelled{false};
-  PartitionOptions one_thread = options;
-  one_thread.threads = 1;
+  const auto threads = static_cast<std::size_t>(search_threads(options));
+  std::vector<PartitionOptions> own_options(searches.size(), options);
+  for (std::size_t j = 0; j < searches.size(); ++j) {
+    own_options[j].threads = static_cast<int>(std::max<std::size_t>(
+        1, threads / searches.size() + (j < threads % searches.size() ? 1 : 0)));
+  }
   std::vector<std::future<AloneOutcome>> running;
   for (std::size_t j = 0; j < searches.size(); ++j) {
     ProgressCallback report = [&cancelled](double, std::string_view) { return !cancelled.load(); };
@@ -737,11 +742,11 @@ std::vector<AloneOutcome> search_alone_at_once(const std::vector<AloneSearch>& s
         return !cancelled.load();
       };
     }
-    running.push_back(std::async(std::launch::async, [&searches, &one_thread, j, report] {
+    running.push_back(std::async(std::launch::async, [&searches, &own_options, j, report] {
       const AloneSearch& search = searches[j];
       AloneOutcome outcome;
       PartitionResult counted;
-      outcome.found = search_partition({search.piece}, one_thread, search.settings, search.share, search.stream,
+      outcome.found = search_partition({search.piece}, own_options[j], search.settings, search.share, search.stream,
                                        report, counted, &outcome.when);
       outcome.cuts = counted.cuts;
       return outcome;
