@@ -596,6 +596,26 @@ SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings
   return search.run(roots);
 }
 
+namespace {
+
+// The value of every future that did not throw, in order, once all have finished. The first
+// exception goes to `failure`, and each one calls on_failure (which can stop the others).
+template <typename T, typename OnFailure>
+std::vector<T> join_all(std::vector<std::future<T>>& futures, std::exception_ptr& failure, OnFailure on_failure) {
+  std::vector<T> values;
+  for (auto& future : futures) {
+    try {
+      values.push_back(future.get());
+    } catch (...) {
+      on_failure();
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  return values;
+}
+
+}  // namespace
+
 FoundPartition search_partition(const std::vector<NodePtr>& roots, const PartitionOptions& options,
                                 const SearchSettings& base_settings, int budget, std::uint32_t stream,
                                 const ProgressCallback& progress, PartitionResult& result,
@@ -641,15 +661,9 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
     }
   }
   result.threads = threads;
-  std::vector<SearchOutcome> outcomes;
   std::exception_ptr failure;
-  for (auto& search : searches) {
-    try {
-      outcomes.push_back(search.get());
-    } catch (...) {
-      if (!failure) failure = std::current_exception();
-    }
-  }
+  // A thread that throws has stopped the others already.
+  const std::vector<SearchOutcome> outcomes = join_all(searches, failure, [] {});
   // Fewest parts among what each thread had found by the common stopping point; ties go to the
   // earliest found, then to the first thread.
   FoundPartition best;
@@ -722,10 +736,13 @@ struct AloneOutcome {
 // The searches at once (at most options' threads of them), the threads shared out among them. A
 // piece searched alone goes only as deep as fewer parts need, often one cut; there two threads on
 // one piece mostly try the same primitives in other orders, and one of them stands idle once the
-// other is done. `progress` follows the first search; when it cancels, every search stops and
-// Cancelled reaches the caller.
+// other is done. The cuts made count in `result` and come off `budget`. Progress follows the
+// first search, as `what` of the `total` cuts; when it cancels, every search stops and Cancelled
+// reaches the caller.
 std::vector<AloneOutcome> search_alone_at_once(const std::vector<AloneSearch>& searches, const PartitionOptions& options,
-                                               const ProgressCallback& progress) {
+                                               double total, std::string what, PartitionResult& result, int& budget) {
+  if (searches.empty()) return {};
+  const ProgressCallback progress = share_progress(options, result.cuts, searches.front().share, total, std::move(what));
   std::atomic<bool> cancelled{false};
   const auto threads = static_cast<std::size_t>(search_threads(options));
   std::vector<PartitionOptions> own_options(searches.size(), options);
@@ -752,17 +769,13 @@ std::vector<AloneOutcome> search_alone_at_once(const std::vector<AloneSearch>& s
       return outcome;
     }));
   }
-  std::vector<AloneOutcome> outcomes;
   std::exception_ptr failure;
-  for (auto& search : running) {
-    try {
-      outcomes.push_back(search.get());
-    } catch (...) {
-      cancelled = true;
-      if (!failure) failure = std::current_exception();
-    }
-  }
+  std::vector<AloneOutcome> outcomes = join_all(running, failure, [&cancelled] { cancelled = true; });
   if (failure) std::rethrow_exception(failure);
+  for (const AloneOutcome& outcome : outcomes) {
+    result.cuts += outcome.cuts;
+    budget -= outcome.cuts;
+  }
   return outcomes;
 }
 
@@ -808,12 +821,8 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
         searches.push_back({pieces[k].first, alone(settings, parts), share, stream++});
       }
       if (searches.empty()) break;
-      const int cuts_before = result.cuts;
-      std::vector<AloneOutcome> outcomes = search_alone_at_once(
-          searches, options,
-          share_progress(options, cuts_before, share, total, "a piece of " + std::to_string(parts_first) + " parts alone"));
-      for (const AloneOutcome& outcome : outcomes) result.cuts += outcome.cuts;
-      budget -= result.cuts - cuts_before;
+      const std::vector<AloneOutcome> outcomes = search_alone_at_once(
+          searches, options, total, "a piece of " + std::to_string(parts_first) + " parts alone", result, budget);
       // In search order; a piece whose leaves an earlier one replaced counts the leaves it holds now.
       for (std::size_t j = 0; j < searches.size(); ++j) {
         const FoundPartition& found = outcomes[j].found;
@@ -897,12 +906,8 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
         searched.push_back(j);
       }
       const auto found_whole = std::chrono::steady_clock::now();
-      const int cuts_before = result.cuts;
-      std::vector<AloneOutcome> outcomes = search_alone_at_once(
-          searches, options,
-          share_progress(options, cuts_before, share, total, "a group of " + std::to_string(kGroupSize) + " parts alone"));
-      for (const AloneOutcome& outcome : outcomes) result.cuts += outcome.cuts;
-      budget -= result.cuts - cuts_before;
+      const std::vector<AloneOutcome> outcomes = search_alone_at_once(
+          searches, options, total, "a group of " + std::to_string(kGroupSize) + " parts alone", result, budget);
       // In group order; a group one before it in the batch took parts of is left for the next round.
       for (std::size_t j = 0; j < batch; ++j) {
         const Group& group = groups[k + j];
