@@ -895,15 +895,15 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
       const int share = budget / static_cast<int>(groups.size() - k);
       std::vector<NodePtr> united(batch);
       std::vector<AloneSearch> searches;
-      std::vector<std::size_t> searched;  // batch index of each search
+      std::vector<std::optional<std::size_t>> search_of(batch);  // per group of the batch, if searched
       for (std::size_t j = 0; j < batch; ++j) {
         Group& group = groups[k + j];
         std::vector<Vec3> hints;
         for (const NodePtr& member : group.members) hints.push_back(*member->build_direction);
         united[j] = union_node(std::move(group.mesh), group.piece, std::move(group.planes), hints, settings);
         if (united[j]->printable()) continue;
+        search_of[j] = searches.size();
         searches.push_back({united[j], piece_settings, share, stream++});
-        searched.push_back(j);
       }
       const auto found_whole = std::chrono::steady_clock::now();
       const std::vector<AloneOutcome> outcomes = search_alone_at_once(
@@ -913,8 +913,8 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
         const Group& group = groups[k + j];
         FoundPartition found{{united[j]}, 1};
         std::chrono::steady_clock::time_point when = found_whole;
-        if (const auto at = std::find(searched.begin(), searched.end(), j); at != searched.end()) {
-          const AloneOutcome& outcome = outcomes[static_cast<std::size_t>(at - searched.begin())];
+        if (search_of[j]) {
+          const AloneOutcome& outcome = outcomes[*search_of[j]];
           if (outcome.found.empty() || outcome.found.leaves.size() >= group.members.size()) continue;
           found = outcome.found;
           when = outcome.when;

@@ -110,11 +110,11 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
 // A piece judged for printability: the hinted direction first, then find_build_direction.
 std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings);
 
-// Runs Algorithm 3, restarting until the cut budget is spent or monitor.stop_at_cut is reached.
-// The roots must be this thread's own.
 // The search threads options.threads asks for (0: one per core).
 int search_threads(const PartitionOptions& options);
 
+// Runs Algorithm 3, restarting until the cut budget is spent or monitor.stop_at_cut is reached.
+// The roots must be this thread's own.
 SearchOutcome run_search(const std::vector<NodePtr>& roots, const SearchSettings& settings, Rng& rng,
                          SearchMonitor& monitor);
 
