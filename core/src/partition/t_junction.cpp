@@ -37,16 +37,16 @@ std::optional<Detection> junction_at(ShellWalk& walk, const VoxelGrid& grid, con
   walk.start(start);
   for (int k = 1; k <= kMaxDistance; ++k) {
     if (walk.next_shell() == 0) return std::nullopt;
-    const std::vector<VoxelComponent>& components = walk.shell_components();
+    const std::vector<std::size_t>& sizes = walk.shell_components();
     // Components are sorted by size: skip the noise at the end.
     std::size_t significant = 0;
-    while (significant < components.size() && components[significant].count >= kMinComponentVoxels) ++significant;
+    while (significant < sizes.size() && sizes[significant] >= kMinComponentVoxels) ++significant;
     if (significant < 2) continue;
-    const double ratio = static_cast<double>(components[0].count) / static_cast<double>(components[1].count);
+    const double ratio = static_cast<double>(sizes[0]) / static_cast<double>(sizes[1]);
     if (ratio < kComponentRatio) continue;
     const int persistence = k / 2 + 1;
     if (walk.reach_beyond(1, persistence) < persistence) continue;
-    return Detection{{grid.centre(components[1].mean_coord), grid.centre(components[0].mean_coord)}, ratio};
+    return Detection{{grid.centre(walk.component_mean(1)), grid.centre(walk.component_mean(0))}, ratio};
   }
   return std::nullopt;
 }

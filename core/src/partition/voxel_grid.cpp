@@ -167,16 +167,14 @@ ShellWalk::ShellWalk(const VoxelGrid& grid)
     : padded_{grid.dims()[0] + 2, grid.dims()[1] + 2, grid.dims()[2] + 2} {
   const auto px = static_cast<std::size_t>(padded_[0]);
   const auto pxy = px * static_cast<std::size_t>(padded_[1]);
-  inside_.assign(pxy * static_cast<std::size_t>(padded_[2]), 0);
+  stamp_.assign(pxy * static_cast<std::size_t>(padded_[2]), kOutside);
   const VoxelCoord& n = grid.dims();
   for (int z = 0; z < n[2]; ++z)
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x)
         if (grid.inside(VoxelCoord{x, y, z}))
-          inside_[static_cast<std::size_t>(x + 1) + px * static_cast<std::size_t>(y + 1) +
-                  pxy * static_cast<std::size_t>(z + 1)] = 1;
-  visit_stamp_.assign(inside_.size(), 0);
-  label_stamp_.assign(inside_.size(), 0);
+          stamp_[static_cast<std::size_t>(x + 1) + px * static_cast<std::size_t>(y + 1) +
+                 pxy * static_cast<std::size_t>(z + 1)] = 0;
   const auto sx = std::ptrdiff_t{1};
   const auto sy = static_cast<std::ptrdiff_t>(px);
   const auto sz = static_cast<std::ptrdiff_t>(pxy);
@@ -193,79 +191,108 @@ VoxelCoord ShellWalk::unpad(std::size_t padded_index) const {
 }
 
 void ShellWalk::start(const VoxelCoord& voxel) {
-  ++walk_;
+  if (base_ >= kOutside - 2 * kStampSpan) {  // stamps used up: open every inside voxel again
+    for (std::uint32_t& s : stamp_) s = s == kOutside ? kOutside : 0;
+    base_ = 0;
+  }
+  base_ += kStampSpan;
+  probes_ = 0;
   distance_ = 0;
+  labelled_distance_ = -1;
   const auto px = static_cast<std::size_t>(padded_[0]);
   const auto pxy = px * static_cast<std::size_t>(padded_[1]);
-  shell_.assign(1, static_cast<std::size_t>(voxel[0] + 1) + px * static_cast<std::size_t>(voxel[1] + 1) +
-                       pxy * static_cast<std::size_t>(voxel[2] + 1));
-  visit_stamp_[shell_.front()] = walk_;
+  shell_.assign(1, static_cast<std::uint32_t>(static_cast<std::size_t>(voxel[0] + 1) +
+                                              px * static_cast<std::size_t>(voxel[1] + 1) +
+                                              pxy * static_cast<std::size_t>(voxel[2] + 1)));
+  stamp_[shell_.front()] = base_;
 }
 
 std::size_t ShellWalk::next_shell() {
-  next_.clear();
-  for (std::size_t v : shell_) {
-    for (std::ptrdiff_t step : steps_) {
-      const std::size_t n = v + static_cast<std::size_t>(step);
-      if (!inside_[n] || visit_stamp_[n] == walk_) continue;
-      visit_stamp_[n] = walk_;
-      next_.push_back(n);
+  // Local pointers and a preallocated output: the stores below could alias the vectors' members.
+  next_.resize(distance_ < kMaxDistance ? shell_.size() * steps_.size() : 0);
+  std::uint32_t* const stamp = stamp_.data();
+  std::uint32_t* out = next_.data();
+  if (distance_ < kMaxDistance) {
+    const std::uint32_t reached = base_ + static_cast<std::uint32_t>(distance_ + 1);
+    for (std::uint32_t v : shell_) {
+      for (std::ptrdiff_t step : steps_) {
+        const auto n = static_cast<std::uint32_t>(v + step);
+        if (stamp[n] >= base_) continue;
+        stamp[n] = reached;
+        *out++ = n;
+      }
     }
   }
+  next_.resize(static_cast<std::size_t>(out - next_.data()));
   shell_.swap(next_);
   ++distance_;
   return shell_.size();
 }
 
-const std::vector<VoxelComponent>& ShellWalk::shell_components() {
-  const std::uint32_t member = ++label_;
-  const std::uint32_t labelled = ++label_;
-  for (std::size_t v : shell_) label_stamp_[v] = member;
-  components_.clear();
-  std::size_t used = 0;
-  for (std::size_t seed : shell_) {
-    if (label_stamp_[seed] != member) continue;
-    if (component_voxels_.size() <= used) component_voxels_.emplace_back();
-    std::vector<std::size_t>& voxels = component_voxels_[used++];
-    label_stamp_[seed] = labelled;
-    voxels.assign(1, seed);
-    Vec3 sum = Vec3::Zero();
-    for (std::size_t head = 0; head < voxels.size(); ++head) {
-      const std::size_t v = voxels[head];
-      const VoxelCoord c = unpad(v);
-      sum += Vec3(c[0], c[1], c[2]);
+const std::vector<std::size_t>& ShellWalk::shell_components() {
+  if (labelled_distance_ == distance_) return sizes_;
+  labelled_distance_ = distance_;
+  const std::uint32_t member = base_ + static_cast<std::uint32_t>(distance_);
+  const std::uint32_t labelled = base_ + kLabelled;
+  // Every shell voxel is labelled once: the output is sized up front and filled through pointers.
+  labelled_voxels_.resize(shell_.size());
+  std::uint32_t* const stamp = stamp_.data();
+  std::uint32_t* const voxels = labelled_voxels_.data();
+  std::size_t end = 0;
+  component_start_.assign(1, 0);
+  for (std::uint32_t seed : shell_) {
+    if (stamp[seed] != member) continue;
+    stamp[seed] = labelled;
+    voxels[end++] = seed;
+    for (std::size_t head = component_start_.back(); head < end; ++head) {
+      const std::uint32_t v = voxels[head];
       for (std::ptrdiff_t link : links_) {
-        const std::size_t n = v + static_cast<std::size_t>(link);
-        if (label_stamp_[n] != member) continue;
-        label_stamp_[n] = labelled;
-        voxels.push_back(n);
+        const auto n = static_cast<std::uint32_t>(v + link);
+        if (stamp[n] != member) continue;
+        stamp[n] = labelled;
+        voxels[end++] = n;
       }
     }
-    components_.push_back({voxels.size(), sum / static_cast<double>(voxels.size())});
+    component_start_.push_back(end);
   }
-  // Largest first; order_ maps a sorted position back to its voxel list.
-  order_.resize(components_.size());
-  for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = i;
-  std::stable_sort(order_.begin(), order_.end(),
-                   [&](std::size_t a, std::size_t b) { return components_[a].count > components_[b].count; });
-  sorted_.clear();
-  for (std::size_t i : order_) sorted_.push_back(components_[i]);
-  return sorted_;
+  const std::size_t components = component_start_.size() - 1;
+  auto size_of = [&](std::size_t c) { return component_start_[c + 1] - component_start_[c]; };
+  order_.resize(components);
+  for (std::size_t i = 0; i < components; ++i) order_[i] = i;
+  std::stable_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) { return size_of(a) > size_of(b); });
+  sizes_.clear();
+  for (std::size_t c : order_) sizes_.push_back(size_of(c));
+  return sizes_;
+}
+
+Vec3 ShellWalk::component_mean(std::size_t index) const {
+  const std::size_t c = order_.at(index);
+  Vec3 sum = Vec3::Zero();
+  for (std::size_t i = component_start_[c]; i < component_start_[c + 1]; ++i) {
+    const VoxelCoord v = unpad(labelled_voxels_[i]);
+    sum += Vec3(v[0], v[1], v[2]);
+  }
+  return sum / static_cast<double>(component_start_[c + 1] - component_start_[c]);
 }
 
 int ShellWalk::reach_beyond(std::size_t index, int limit) {
-  const std::uint32_t probe = ++label_;
-  queue_ = component_voxels_.at(order_.at(index));
-  for (std::size_t v : queue_) label_stamp_[v] = probe;
+  const std::size_t c = order_.at(index);
+  if (probes_ == kProbes) {  // probe stamps used up: every voxel below base_ is open, so zero them
+    for (std::uint32_t& s : stamp_) s = s < base_ ? 0 : s;
+    probes_ = 0;
+  }
+  const std::uint32_t probe = base_ - 1 - probes_++;
+  queue_.assign(labelled_voxels_.begin() + static_cast<std::ptrdiff_t>(component_start_[c]),
+                labelled_voxels_.begin() + static_cast<std::ptrdiff_t>(component_start_[c + 1]));
   int depth = 0;
   while (depth < limit) {
     next_.clear();
-    for (std::size_t v : queue_) {
+    for (std::uint32_t v : queue_) {
       for (std::ptrdiff_t step : steps_) {
-        const std::size_t n = v + static_cast<std::size_t>(step);
+        const auto n = static_cast<std::uint32_t>(v + step);
         // Only voxels farther than the current shell: the walk has not reached them.
-        if (!inside_[n] || visit_stamp_[n] == walk_ || label_stamp_[n] == probe) continue;
-        label_stamp_[n] = probe;
+        if (stamp_[n] >= base_ || stamp_[n] == probe) continue;
+        stamp_[n] = probe;
         next_.push_back(n);
       }
     }

@@ -64,49 +64,58 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution = 100);
 // The 26 offsets to a voxel's neighbours across faces, edges and corners.
 std::span<const VoxelCoord> neighbour_offsets26();
 
-// A connected set of voxels: how many and the mean of their coordinates.
-struct VoxelComponent {
-  std::size_t count = 0;
-  Vec3 mean_coord = Vec3::Zero();
-};
-
 // Breadth-first distance shells over the 6-connected graph of inside voxels: shell k holds the inside
-// voxels at graph distance exactly k from the start. Reusable across starts without clearing (visits
-// are stamped per start). Works on a copy of the grid padded by one outside voxel, so the walks need
-// no bounds checks.
+// voxels at graph distance exactly k from the start. Reusable across starts without clearing. Works
+// on a copy of the grid padded by one outside voxel, so the walks need no bounds checks.
 class ShellWalk {
  public:
+  static constexpr int kMaxDistance = 100;  // a walk ends after this many shells
+
   explicit ShellWalk(const VoxelGrid& grid);
   void start(const VoxelCoord& voxel);  // the start voxel must be inside
   // Advances to the next shell and returns its size: 0 once no voxel is farther away.
   std::size_t next_shell();
   int distance() const { return distance_; }
-  // Connected components of the current shell, largest first. The 6-graph is bipartite (x+y+z changes
-  // parity at every step), so voxels of one shell touch only across edges: 12-neighbour linking
-  // gives the same components as 26-neighbour linking, at half the cost.
-  const std::vector<VoxelComponent>& shell_components();
-  // How many further graph steps the inside voxels reach beyond component `index` of the last
-  // shell_components() call, away from the start, counted up to `limit`: a branch of the shape goes
-  // on, a patch cut off by a convex corner ends at once.
+  // The sizes of the current shell's connected components, largest first (ties in the order
+  // labelled). The 6-graph is bipartite (x+y+z changes parity at every step), so voxels of one shell
+  // touch only across edges: 12-neighbour linking gives the same components as 26-neighbour
+  // linking, at half the cost.
+  const std::vector<std::size_t>& shell_components();
+  // The mean voxel coordinate of component `index` of the current shell's components.
+  Vec3 component_mean(std::size_t index) const;
+  // How many further graph steps the inside voxels reach beyond component `index` of the current
+  // shell's components, away from the start, counted up to `limit`: a branch of the shape goes on,
+  // a patch cut off by a convex corner ends at once.
   int reach_beyond(std::size_t index, int limit);
 
  private:
+  // One stamp per padded voxel holds all a walk asks of it (one array: the walk is bound by memory
+  // access). Walk w owns the stamps from base_ = w * kStampSpan: base_ + k for a voxel reached at
+  // distance k, base_ + kLabelled once the component pass of its shell has labelled it. Everything at
+  // or above base_ is closed to the walk, so outside voxels hold the largest stamp. Each
+  // reach_beyond probe marks the voxels it crosses, which the walk has not reached, with a stamp of
+  // its own just below base_ and above every stamp of the walk before: they stay open to the walk.
+  static constexpr std::uint32_t kStampSpan = 256;
+  static constexpr std::uint32_t kLabelled = kMaxDistance + 1;
+  static constexpr std::uint32_t kProbes = kStampSpan - kLabelled - 1;  // below base_, above the last walk's
+  static constexpr std::uint32_t kOutside = 0xffffffffu;
   VoxelCoord padded_;
-  std::vector<std::uint8_t> inside_;        // padded grid: 1 inside
-  std::vector<std::uint32_t> visit_stamp_;  // == walk_ when reached by the current walk
-  std::vector<std::uint32_t> label_stamp_;  // per component pass and branch probe
-  std::uint32_t walk_ = 0;
-  std::uint32_t label_ = 0;
+  std::vector<std::uint32_t> stamp_;
+  std::uint32_t base_ = 0;
+  std::uint32_t probes_ = 0;  // reach_beyond calls in the current walk
   int distance_ = 0;
+  int labelled_distance_ = -1;  // the shell the components below belong to
   std::array<std::ptrdiff_t, 6> steps_{};
   std::array<std::ptrdiff_t, 12> links_{};
-  std::vector<std::size_t> shell_;
-  std::vector<std::size_t> next_;
-  std::vector<std::size_t> queue_;
-  std::vector<VoxelComponent> components_;                   // in labelling order
-  std::vector<std::vector<std::size_t>> component_voxels_;  // parallel to components_
-  std::vector<std::size_t> order_;                          // sorted position -> labelling order
-  std::vector<VoxelComponent> sorted_;
+  std::vector<std::uint32_t> shell_;
+  std::vector<std::uint32_t> next_;
+  std::vector<std::uint32_t> queue_;
+  // The current shell's voxels by component in labelling order: component c holds
+  // labelled_voxels_[component_start_[c], component_start_[c + 1]).
+  std::vector<std::uint32_t> labelled_voxels_;
+  std::vector<std::size_t> component_start_;
+  std::vector<std::size_t> order_;  // sorted position -> labelling order
+  std::vector<std::size_t> sizes_;  // sorted
   VoxelCoord unpad(std::size_t padded_index) const;
 };
 
