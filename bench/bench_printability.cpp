@@ -1,5 +1,7 @@
 // The printability check (the partition search's inner loop) on the largest shared models, each
-// scaled to 150 mm, with the build direction +z; and the build-direction search on two of them.
+// scaled to 150 mm, with the build direction +z; the build-direction search on two of them; and
+// that search as the partition search asks it (the paper's tolerance, no ranking) of models that
+// print from no direction at 135°, so that every candidate is screened.
 // Run: bench_printability [--benchmark_filter=...]; results are in docs/BENCHMARKS.md.
 
 #include "bench_models.hpp"
@@ -42,6 +44,22 @@ void find_build_direction(benchmark::State& state, const std::string& relative) 
   state.counters["directions"] = tried;
 }
 
+void find_no_build_direction(benchmark::State& state, const std::string& relative) {
+  const core::Mesh& mesh = model(relative);
+  core::OrientationOptions options;
+  options.tolerance = core::PrintabilityTolerance::paper(150.0);
+  options.rank_unprintable = false;
+  int tried = 0;
+  for (auto _ : state) {
+    auto result = core::find_build_direction(mesh, 135.0, options);
+    if (result.printable) state.SkipWithError("the model prints: not the case measured");
+    tried = result.candidates_tried;
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["faces"] = static_cast<double>(mesh.n_faces());
+  state.counters["directions"] = tried;
+}
+
 const char* const kModels[] = {"train/blade.obj",       "train/brain.obj",    "train/bumpy_torus.obj",
                                "train/pegaso.obj",      "paper/fertility.obj", "paper/hands.obj",
                                "paper/homer.obj"};
@@ -57,6 +75,10 @@ void register_benchmarks() {
     benchmark::RegisterBenchmark(("find_build_direction/" + std::string(m)).c_str(), find_build_direction, m)
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
+  }
+  for (const char* m : {"paper/octopus.obj", "paper/sculpture.obj", "paper/fertility.obj"}) {
+    benchmark::RegisterBenchmark(("find_build_direction/none/" + std::string(m)).c_str(), find_no_build_direction, m)
+        ->Unit(benchmark::kMillisecond);
   }
 }
 

@@ -3,6 +3,8 @@
 #include "printability_tolerances.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <utility>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -26,6 +28,7 @@ OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const Pr
     lo = lo.cwiseMin(mesh.point(v));
     hi = hi.cwiseMax(mesh.point(v));
   }
+  sort_points_spatially(compact, lo, hi);
   const double diagonal = tolerance.length_scale > 0.0 ? tolerance.length_scale : points_.empty() ? 0.0 : (hi - lo).norm();
   const double height_tolerance = printability::kHeightTolerance * diagonal;
   const double degenerate_area2 = printability::kDegenerateArea2 * diagonal * diagonal;
@@ -49,9 +52,70 @@ OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const Pr
     face.area = 0.5 * area2;
     faces_.push_back(face);
   }
+  // Chunks of consecutive vertices in that order, each with its box.
+  for (std::size_t first = 0; first < points_.size(); first += kChunkPoints) {
+    const std::size_t last = std::min(first + kChunkPoints, points_.size());
+    Vec3 chunk_lo = points_[first], chunk_hi = points_[first];
+    for (std::size_t i = first; i < last; ++i) {
+      chunk_lo = chunk_lo.cwiseMin(points_[i]);
+      chunk_hi = chunk_hi.cwiseMax(points_[i]);
+    }
+    chunks_.push_back({0.5 * (chunk_lo + chunk_hi), 0.5 * (chunk_hi - chunk_lo)});
+  }
+  chunk_margin_ = 1e-9 * std::max(diagonal, 1e-300);
   cos_limit_ = std::cos(theta_crit_deg * std::numbers::pi / 180.0) - printability::kCosineSlack - kScreenCosineMargin;
   judged_above_ = std::max(height_tolerance, tolerance.bed_exempt_height) + kScreenHeightMargins * height_tolerance;
   allowed_ = tolerance.allowed_weighted_area;
+}
+
+void OverhangScreen::sort_points_spatially(std::vector<int>& compact, const Vec3& lo, const Vec3& hi) {
+  // Z-order of a 1024³ lattice over the box: nearby vertices get nearby places.
+  auto spread_bits = [](std::uint64_t x) {
+    x &= 0x3ff;
+    x = (x | x << 16) & 0x030000ff;
+    x = (x | x << 8) & 0x0300f00f;
+    x = (x | x << 4) & 0x030c30c3;
+    x = (x | x << 2) & 0x09249249;
+    return x;
+  };
+  const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(1e-300));
+  std::vector<std::pair<std::uint64_t, int>> keyed(points_.size());
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    const Vec3 t = ((points_[i] - lo).cwiseQuotient(extent) * 1023.0).cwiseMax(0.0).cwiseMin(1023.0);
+    keyed[i] = {spread_bits(static_cast<std::uint64_t>(t.x())) | spread_bits(static_cast<std::uint64_t>(t.y())) << 1 |
+                    spread_bits(static_cast<std::uint64_t>(t.z())) << 2,
+                static_cast<int>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<int> place(points_.size());
+  std::vector<Vec3> sorted(points_.size());
+  for (std::size_t k = 0; k < keyed.size(); ++k) {
+    place[static_cast<std::size_t>(keyed[k].second)] = static_cast<int>(k);
+    sorted[k] = points_[static_cast<std::size_t>(keyed[k].second)];
+  }
+  points_ = std::move(sorted);
+  for (int& c : compact) c = c < 0 ? c : place[static_cast<std::size_t>(c)];
+}
+
+double OverhangScreen::lowest_height(const Vec3& d) {
+  if (points_.empty()) return std::numeric_limits<double>::infinity();
+  // Start from the last direction's lowest vertex (neighbouring directions share it) and skip every
+  // chunk whose box lies above: the same minimum as a pass over every vertex, for a fraction.
+  double lowest = d.dot(points_[lowest_vertex_]);
+  const Vec3 spread = d.cwiseAbs();
+  for (std::size_t c = 0; c < chunks_.size(); ++c) {
+    // The margin covers rounding in the box's bound, so no vertex of a skipped chunk is lower.
+    if (d.dot(chunks_[c].centre) - spread.dot(chunks_[c].half_extent) - chunk_margin_ > lowest) continue;
+    const std::size_t last = std::min((c + 1) * kChunkPoints, points_.size());
+    for (std::size_t i = c * kChunkPoints; i < last; ++i) {
+      const double h = d.dot(points_[i]);
+      if (h < lowest) {
+        lowest = h;
+        lowest_vertex_ = i;
+      }
+    }
+  }
+  return lowest;
 }
 
 bool OverhangScreen::rules_out(double bound) const { return allowed_ > 0.0 ? bound >= allowed_ : bound > 0.0; }
@@ -74,8 +138,7 @@ double OverhangScreen::lower_bound(const Vec3& d, bool stop_early) {
       if (std::max({h0, h1, h2}) - std::min({h0, h1, h2}) > judged_above_ && rules_out(face.area)) return face.area;
     }
   }
-  double lowest = std::numeric_limits<double>::infinity();
-  for (const Vec3& p : points_) lowest = std::min(lowest, d.dot(p));
+  const double lowest = lowest_height(d);
   const double judged_from = lowest + judged_above_;
   double bound = 0.0;
   // Adds the face's area when it is beyond θcrit and certainly judged; true once d is ruled out.

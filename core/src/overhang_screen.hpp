@@ -31,10 +31,22 @@ class OverhangScreen {
     double area = 0.0;
     std::array<int, 3> corner{};
   };
+  struct Chunk {
+    Vec3 centre;
+    Vec3 half_extent;
+  };
+  static constexpr std::size_t kChunkPoints = 32;
   double lower_bound(const Vec3& d, bool stop_early);
+  double lowest_height(const Vec3& d);  // the lowest vertex's height along d
+  // Reorders points_ so that chunks of consecutive points are small boxes; compact maps the mesh's
+  // vertices to their new places.
+  void sort_points_spatially(std::vector<int>& compact, const Vec3& lo, const Vec3& hi);
 
   std::vector<Vec3> points_;
   std::vector<Face> faces_;
+  std::vector<Chunk> chunks_;  // points_[k * kChunkPoints, (k + 1) * kChunkPoints) lie in chunks_[k]
+  double chunk_margin_ = 0.0;
+  std::size_t lowest_vertex_ = 0;  // of the last direction screened
   double cos_limit_ = 0.0;
   double judged_above_ = 0.0;  // a face with a corner this far above the bed is judged
   double allowed_ = 0.0;       // check_printable's allowed weighted area; 0 means strict
