@@ -22,6 +22,9 @@ namespace {
 using Triangle = std::array<int, 3>;
 
 // Hashing of exact coordinates and of sorted vertex triples: cells share points to the last bit.
+// Points this many on-plane tolerances from every plane of a complex belong to one cell only.
+constexpr double kSharedPointTolerances = 4.0;
+
 struct BitsHash {
   template <std::size_t N, typename T>
   std::size_t operator()(const std::array<T, N>& key) const {
@@ -62,8 +65,18 @@ double distance_to_cell(const Vec3& p, const Mesh& mesh) {
 
 WeldedCells::WeldedCells(const CellComplex& complex) {
   const auto& cells = complex.cells();
+  // Cells share only points and triangles of the caps, which lie in the planes: plane_cut puts both
+  // copies of a cap's vertex in its plane or leaves the part's own vertex there within its on-plane
+  // tolerance. Only points that near a plane are looked up; every other point is new (hashing every
+  // vertex of every cell was most of this).
+  const double near = kSharedPointTolerances * complex.on_plane_tolerance();
+  auto near_a_plane = [&](const Vec3& p) {
+    return std::any_of(complex.planes().begin(), complex.planes().end(),
+                       [&](const Plane& plane) { return std::abs(plane.signed_distance(p)) <= near; });
+  };
   std::unordered_map<std::array<std::uint64_t, 3>, int, BitsHash> id_of_point;
   std::unordered_map<std::array<int, 3>, std::pair<int, int>, BitsHash> first_holder;
+  std::vector<char> shared_point;  // per point id: it may be shared
   triangles_.resize(cells.size());
   twin_cell_.resize(cells.size());
   for (std::size_t c = 0; c < cells.size(); ++c) {
@@ -71,10 +84,19 @@ WeldedCells::WeldedCells(const CellComplex& complex) {
     std::vector<int> id(mesh.n_vertices());
     for (auto v : mesh.vertices()) {
       const Vec3& p = mesh.point(v);
+      if (!near_a_plane(p)) {
+        id[v.idx()] = static_cast<int>(points_.size());
+        points_.push_back(p);
+        shared_point.push_back(0);
+        continue;
+      }
       const std::array<std::uint64_t, 3> key{std::bit_cast<std::uint64_t>(p.x()), std::bit_cast<std::uint64_t>(p.y()),
                                              std::bit_cast<std::uint64_t>(p.z())};
       auto [it, inserted] = id_of_point.try_emplace(key, static_cast<int>(points_.size()));
-      if (inserted) points_.push_back(p);
+      if (inserted) {
+        points_.push_back(p);
+        shared_point.push_back(1);
+      }
       id[v.idx()] = it->second;
     }
     auto& tris = triangles_[c];
@@ -84,10 +106,15 @@ WeldedCells::WeldedCells(const CellComplex& complex) {
       auto fv = mesh.cfv_iter(f);
       Triangle t;
       for (int& corner : t) corner = id[(fv++)->idx()];
-      Triangle key = t;
-      std::sort(key.begin(), key.end());
       const int index = static_cast<int>(tris.size());
       tris.push_back(t);
+      // A triangle with a point of one cell's own is that cell's alone.
+      if (!shared_point[static_cast<std::size_t>(t[0])] || !shared_point[static_cast<std::size_t>(t[1])] ||
+          !shared_point[static_cast<std::size_t>(t[2])]) {
+        continue;
+      }
+      Triangle key = t;
+      std::sort(key.begin(), key.end());
       auto [it, inserted] = first_holder.try_emplace(key, static_cast<int>(c), index);
       if (!inserted && it->second.first != static_cast<int>(c)) {
         twin_cell_[c][index] = it->second.first;

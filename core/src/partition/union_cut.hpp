@@ -35,6 +35,7 @@ class CellComplex {
   };
   const std::vector<Cell>& cells() const { return cells_; }
   const std::vector<Plane>& planes() const { return planes_; }
+  double on_plane_tolerance() const { return on_plane_; }
 
  private:
   CellComplex() = default;
