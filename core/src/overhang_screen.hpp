@@ -24,6 +24,8 @@ class OverhangScreen {
   double full_violation_lower_bound(const Vec3& d);
   // Whether a weighted violation of at least `bound` already makes the check fail.
   bool rules_out(double bound) const;
+  // The lowest vertex's height along d: min over the vertices of d·p, found chunk by chunk.
+  double lowest_height(const Vec3& d);
 
  private:
   struct Face {
@@ -37,7 +39,6 @@ class OverhangScreen {
   };
   static constexpr std::size_t kChunkPoints = 32;
   double lower_bound(const Vec3& d, bool stop_early);
-  double lowest_height(const Vec3& d);  // the lowest vertex's height along d
   // Reorders points_ so that chunks of consecutive points are small boxes; compact maps the mesh's
   // vertices to their new places.
   void sort_points_spatially(std::vector<int>& compact, const Vec3& lo, const Vec3& hi);

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
 #include <random>
 
 namespace splitprint::core {
@@ -47,6 +49,26 @@ TEST(OverhangScreen, NeverRulesOutWhatTheCheckPassesOnRealModels) {
         compare_with_check(mesh, theta, PrintabilityTolerance::strict(), 7, path.filename().string());
         compare_with_check(mesh, theta, PrintabilityTolerance::paper(size), 8, path.filename().string());
       }
+    }
+  }
+}
+
+TEST(OverhangScreen, LowestHeightIsTheLowestVertexInEveryDirection) {
+  // The screen skips chunks of vertices whose box lies above the last direction's lowest vertex:
+  // the minimum must still be exact, for directions far apart (the last one's vertex no help) and
+  // close together (the same vertex or a neighbour's).
+  for (const char* model : {"models/paper/fertility.obj", "models/paper/octopus.obj", "models/cad/bracket.stl"}) {
+    const Mesh mesh = load_mesh(test::shared_path(model)).mesh;
+    OverhangScreen screen(mesh, 150, PrintabilityTolerance::strict());
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> gauss;
+    Vec3 d = Vec3::UnitZ();
+    for (int i = 0; i < 400; ++i) {
+      const Vec3 step(gauss(rng), gauss(rng), gauss(rng));
+      d = (i % 2 == 0 ? step : Vec3(d + 0.02 * step)).normalized();
+      double lowest = std::numeric_limits<double>::infinity();
+      for (auto v : mesh.vertices()) lowest = std::min(lowest, d.dot(mesh.point(v)));
+      EXPECT_EQ(screen.lowest_height(d), lowest) << model << " direction " << d.transpose();
     }
   }
 }

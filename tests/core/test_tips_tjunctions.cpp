@@ -17,6 +17,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <vector>
 
 namespace splitprint::core::partition {
 namespace {
@@ -58,6 +59,100 @@ TEST(Voxelise, GridAlignedFacesAndEdgesCountOnce) {
 }
 
 TEST(Voxelise, RejectsAnEmptyMesh) { EXPECT_THROW(voxelise(Mesh{}, 100), InvalidMesh); }
+
+// A grid of `dims` voxels of unit size with the given voxels inside.
+VoxelGrid grid_with(VoxelCoord dims, const std::vector<VoxelCoord>& inside) {
+  VoxelGrid grid(dims, Vec3::Zero(), 1.0);
+  for (const VoxelCoord& c : inside) grid.set(grid.index(c), 1);
+  return grid;
+}
+
+VoxelGrid solid_block(int side) {
+  std::vector<VoxelCoord> inside;
+  for (int z = 0; z < side; ++z)
+    for (int y = 0; y < side; ++y)
+      for (int x = 0; x < side; ++x) inside.push_back({x, y, z});
+  return grid_with({side, side, side}, inside);
+}
+
+// A line of voxels along x from the origin.
+std::vector<VoxelCoord> line_along_x(int length) {
+  std::vector<VoxelCoord> line;
+  for (int x = 0; x < length; ++x) line.push_back({x, 0, 0});
+  return line;
+}
+
+TEST(ShellWalk, ShellsInASolidBlockAreOctahedra) {
+  // In the open, the voxels at graph distance k form one connected shell of 4k² + 2.
+  const VoxelGrid grid = solid_block(41);
+  ShellWalk walk(grid);
+  walk.start({20, 20, 20});
+  for (int k = 1; k <= 20; ++k) {
+    const auto expected = static_cast<std::size_t>(4 * k * k + 2);
+    ASSERT_EQ(walk.next_shell(), expected);
+    EXPECT_EQ(walk.distance(), k);
+    const std::vector<std::size_t>& sizes = walk.shell_components();
+    ASSERT_EQ(sizes, std::vector<std::size_t>{expected});
+    EXPECT_TRUE(walk.component_mean(0).isApprox(Vec3(20, 20, 20)));
+  }
+  // The block's corners are 60 steps from its centre, the last shell.
+  while (walk.next_shell() > 0) {
+  }
+  EXPECT_EQ(walk.distance(), 61);
+}
+
+TEST(ShellWalk, ABranchSplitsTheShellAndReachesAsFarAsItGoes) {
+  // A line along x with a side branch of five voxels along y at x = 20.
+  std::vector<VoxelCoord> inside = line_along_x(41);
+  for (int y = 1; y <= 5; ++y) inside.push_back({20, y, 0});
+  const VoxelGrid grid = grid_with({41, 6, 1}, inside);
+  ShellWalk walk(grid);
+  walk.start({0, 0, 0});
+  for (int k = 1; k <= 22; ++k) walk.next_shell();
+  // Shell 22: (22, 0) on the line, (20, 2) on the branch; apart by more than an edge diagonal.
+  ASSERT_EQ(walk.shell_components(), (std::vector<std::size_t>{1, 1}));
+  const std::size_t branch = walk.component_mean(0).y() > 0.0 ? 0 : 1;
+  EXPECT_TRUE(walk.component_mean(branch).isApprox(Vec3(20, 2, 0)));
+  EXPECT_TRUE(walk.component_mean(1 - branch).isApprox(Vec3(22, 0, 0)));
+  EXPECT_EQ(walk.reach_beyond(branch, 10), 3);       // y = 3, 4, 5
+  EXPECT_EQ(walk.reach_beyond(1 - branch, 10), 10);  // the line goes on to x = 40
+  EXPECT_EQ(walk.reach_beyond(1 - branch, 30), 18);
+}
+
+TEST(ShellWalk, ProbesLeaveTheWalkOpenHoweverMany) {
+  // Each probe marks voxels ahead of the walk with a stamp of its own; after more probes than a
+  // walk has stamps for, the marks are cleared, and the walk goes on unhindered either way.
+  const VoxelGrid grid = grid_with({60, 1, 1}, line_along_x(60));
+  ShellWalk walk(grid);
+  walk.start({0, 0, 0});
+  for (int k = 1; k <= 10; ++k) walk.next_shell();
+  ASSERT_EQ(walk.shell_components(), std::vector<std::size_t>{1});
+  for (int probe = 0; probe < 500; ++probe) ASSERT_EQ(walk.reach_beyond(0, 5), 5) << "probe " << probe;
+  for (int k = 11; k < 60; ++k) ASSERT_EQ(walk.next_shell(), 1u) << "shell " << k;
+  EXPECT_EQ(walk.next_shell(), 0u);
+}
+
+TEST(ShellWalk, AWalkEndsAfterItsLargestDistance) {
+  const VoxelGrid grid = grid_with({150, 1, 1}, line_along_x(150));
+  ShellWalk walk(grid);
+  walk.start({0, 0, 0});
+  for (int k = 1; k <= ShellWalk::kMaxDistance; ++k) ASSERT_EQ(walk.next_shell(), 1u);
+  EXPECT_EQ(walk.next_shell(), 0u);
+}
+
+TEST(ShellWalk, StampsUsedUpStartAfresh) {
+  // Every start takes the next block of stamps; after about 16.7 million starts they run out and
+  // every voxel is opened again. A walk after that sees what a fresh walk sees.
+  const VoxelGrid grid = solid_block(9);
+  ShellWalk fresh(grid), worn(grid);
+  for (int i = 0; i < 16'800'000; ++i) worn.start({4, 4, 4});
+  fresh.start({1, 2, 3});
+  worn.start({1, 2, 3});
+  for (int k = 1; k <= 14; ++k) {
+    ASSERT_EQ(worn.next_shell(), fresh.next_shell()) << "shell " << k;
+    ASSERT_EQ(worn.shell_components(), fresh.shell_components()) << "shell " << k;
+  }
+}
 
 // The tip nearest to `point` whose direction is within ~18° of `direction`, if any.
 std::optional<Tip> tip_near(const std::vector<Tip>& tips, const Vec3& point, const Vec3& direction) {
