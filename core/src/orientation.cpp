@@ -41,7 +41,14 @@ std::vector<Vec3> candidate_directions(const Mesh& mesh, const OrientationOption
   for (const auto& region : resting_candidates(mesh, options.min_region_area_fraction * surface_area(mesh))) {
     add(region.direction);
   }
-  for (const Vec3& d : sphere_sample(options.sphere_samples)) add(d);
+  // The sample's directions lie far apart from one another, so each is compared with the regions'
+  // only (comparing all pairs was a quarter of a million products per search).
+  const std::size_t from_regions = candidates.size();
+  for (const Vec3& d : sphere_sample(options.sphere_samples)) {
+    const bool known = std::any_of(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(from_regions),
+                                   [&](const Vec3& c) { return c.dot(d) > kSameDirectionCosine; });
+    if (!known) candidates.push_back(d);
+  }
   return candidates;
 }
 

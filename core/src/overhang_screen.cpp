@@ -99,21 +99,24 @@ void OverhangScreen::sort_points_spatially(std::vector<int>& compact, const Vec3
 
 double OverhangScreen::lowest_height(const Vec3& d) {
   if (points_.empty()) return std::numeric_limits<double>::infinity();
-  // Start from the last direction's lowest vertex (neighbouring directions share it) and skip every
-  // chunk whose box lies above: the same minimum as a pass over every vertex, for a fraction.
-  double lowest = d.dot(points_[lowest_vertex_]);
+  // Each chunk's box bounds its vertices from below; the chunk of the lowest bound holds a vertex
+  // near the lowest, and every chunk whose bound lies above that vertex can hold none lower. The
+  // margin covers rounding in the bounds, so the minimum is the one a pass over every vertex finds.
   const Vec3 spread = d.cwiseAbs();
+  floors_.resize(chunks_.size());
+  std::size_t lowest_chunk = 0;
   for (std::size_t c = 0; c < chunks_.size(); ++c) {
-    // The margin covers rounding in the box's bound, so no vertex of a skipped chunk is lower.
-    if (d.dot(chunks_[c].centre) - spread.dot(chunks_[c].half_extent) - chunk_margin_ > lowest) continue;
+    floors_[c] = d.dot(chunks_[c].centre) - spread.dot(chunks_[c].half_extent) - chunk_margin_;
+    if (floors_[c] < floors_[lowest_chunk]) lowest_chunk = c;
+  }
+  auto scan = [&](std::size_t c, double lowest) {
     const std::size_t last = std::min((c + 1) * kChunkPoints, points_.size());
-    for (std::size_t i = c * kChunkPoints; i < last; ++i) {
-      const double h = d.dot(points_[i]);
-      if (h < lowest) {
-        lowest = h;
-        lowest_vertex_ = i;
-      }
-    }
+    for (std::size_t i = c * kChunkPoints; i < last; ++i) lowest = std::min(lowest, d.dot(points_[i]));
+    return lowest;
+  };
+  double lowest = scan(lowest_chunk, std::numeric_limits<double>::infinity());
+  for (std::size_t c = 0; c < chunks_.size(); ++c) {
+    if (c != lowest_chunk && floors_[c] <= lowest) lowest = scan(c, lowest);
   }
   return lowest;
 }

@@ -47,7 +47,7 @@ class OverhangScreen {
   std::vector<Face> faces_;
   std::vector<Chunk> chunks_;  // points_[k * kChunkPoints, (k + 1) * kChunkPoints) lie in chunks_[k]
   double chunk_margin_ = 0.0;
-  std::size_t lowest_vertex_ = 0;  // of the last direction screened
+  std::vector<double> floors_;  // per chunk, for the direction screened
   double cos_limit_ = 0.0;
   double judged_above_ = 0.0;  // a face with a corner this far above the bed is judged
   double allowed_ = 0.0;       // check_printable's allowed weighted area; 0 means strict
