@@ -3,11 +3,11 @@
 #include "printability_tolerances.hpp"
 
 #include <algorithm>
-#include <cstdint>
-#include <utility>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 namespace splitprint::core {
 
@@ -62,7 +62,9 @@ OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const Pr
     }
     chunks_.push_back({0.5 * (chunk_lo + chunk_hi), 0.5 * (chunk_hi - chunk_lo)});
   }
-  chunk_margin_ = 1e-9 * std::max(diagonal, 1e-300);
+  // Rounding in a height grows with the coordinates' size, not the model's.
+  const double magnitude = points_.empty() ? 0.0 : std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+  chunk_margin_ = 1e-9 * std::max({diagonal, magnitude, 1e-300});
   cos_limit_ = std::cos(theta_crit_deg * std::numbers::pi / 180.0) - printability::kCosineSlack - kScreenCosineMargin;
   judged_above_ = std::max(height_tolerance, tolerance.bed_exempt_height) + kScreenHeightMargins * height_tolerance;
   allowed_ = tolerance.allowed_weighted_area;

@@ -21,10 +21,10 @@ namespace {
 
 using Triangle = std::array<int, 3>;
 
-// Hashing of exact coordinates and of sorted vertex triples: cells share points to the last bit.
 // Points this many on-plane tolerances from every plane of a complex belong to one cell only.
 constexpr double kSharedPointTolerances = 4.0;
 
+// Hashing of exact coordinates and of sorted vertex triples: cells share points to the last bit.
 struct BitsHash {
   template <std::size_t N, typename T>
   std::size_t operator()(const std::array<T, N>& key) const {
