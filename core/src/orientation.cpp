@@ -42,7 +42,7 @@ std::vector<Vec3> candidate_directions(const Mesh& mesh, const OrientationOption
     add(region.direction);
   }
   // The sample's directions lie far apart from one another, so each is compared with the regions'
-  // only (comparing all pairs was a quarter of a million products per search).
+  // only (comparing all pairs was 125 thousand products per search).
   const std::size_t from_regions = candidates.size();
   for (const Vec3& d : sphere_sample(options.sphere_samples)) {
     const bool known = std::any_of(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(from_regions),

@@ -208,24 +208,26 @@ void ShellWalk::start(const VoxelCoord& voxel) {
 }
 
 std::size_t ShellWalk::next_shell() {
+  ++distance_;
+  if (distance_ > kMaxDistance) {
+    shell_.clear();
+    return 0;
+  }
   // Local pointers and a preallocated output: the stores below could alias the vectors' members.
-  next_.resize(distance_ < kMaxDistance ? shell_.size() * steps_.size() : 0);
+  next_.resize(shell_.size() * steps_.size());
   std::uint32_t* const stamp = stamp_.data();
   std::uint32_t* out = next_.data();
-  if (distance_ < kMaxDistance) {
-    const std::uint32_t reached = base_ + static_cast<std::uint32_t>(distance_ + 1);
-    for (std::uint32_t v : shell_) {
-      for (std::ptrdiff_t step : steps_) {
-        const auto n = static_cast<std::uint32_t>(v + step);
-        if (stamp[n] >= base_) continue;
-        stamp[n] = reached;
-        *out++ = n;
-      }
+  const std::uint32_t reached = base_ + static_cast<std::uint32_t>(distance_);
+  for (std::uint32_t v : shell_) {
+    for (std::ptrdiff_t step : steps_) {
+      const auto n = static_cast<std::uint32_t>(v + step);
+      if (stamp[n] >= base_) continue;
+      stamp[n] = reached;
+      *out++ = n;
     }
   }
   next_.resize(static_cast<std::size_t>(out - next_.data()));
   shell_.swap(next_);
-  ++distance_;
   return shell_.size();
 }
 
