@@ -163,6 +163,11 @@ std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx);
 // Algorithm 2: the largest printable sub-part grown from the tip over 30 sampled cap normals, the 5
 // best refined towards their limiting faces.
 std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng);
+// The coarse voxel grid extract_tip measures a candidate's volume on: a piece's tips can share one.
+class TipVolumeGrid;
+std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part);
+std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const TipVolumeGrid& volumes,
+                                       const ProcedureContext& ctx, Rng& rng);
 
 // §4.3: T-junction centres from the voxel graph, and the split they suggest (narrow component's
 // initial cut, base extraction on the wide side from it, initial cut undone).

@@ -283,6 +283,7 @@ class Search {
         if (!known.tips) {
           known.tips = detect_tips(part.mesh, settings_.ctx);
           known.tip_extractions.resize(known.tips->size());
+          if (!known.tips->empty()) known.tip_volumes = tip_volume_grid(part.mesh);
         }
         primitives.tips = shuffled_indices(known.tips->size(), rng_);
         primitives.tips_detected = true;
@@ -291,7 +292,7 @@ class Search {
         const std::size_t i = primitives.tips.back();
         primitives.tips.pop_back();
         proposal = extraction(known.tip_extractions, i,
-                              [&] { return extract_tip(part.mesh, (*known.tips)[i], settings_.ctx, rng_); });
+                              [&] { return extract_tip(part.mesh, (*known.tips)[i], *known.tip_volumes, settings_.ctx, rng_); });
       }
     } else if (r < p.p_base + p.p_tip + p.p_t_junction) {
       if (!primitives.junctions_detected) {

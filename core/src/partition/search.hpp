@@ -49,6 +49,7 @@ struct Node {
   struct Primitives {
     std::optional<std::vector<PlanarRegion>> bases;  // usable_bases, before the randomised order
     std::optional<std::vector<Tip>> tips;
+    std::shared_ptr<const TipVolumeGrid> tip_volumes;  // with the tips (read-only)
     std::optional<std::vector<TJunction>> junctions;
     std::vector<Extraction> base_extractions, tip_extractions, junction_splits;  // by index
   };

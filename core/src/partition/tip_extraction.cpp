@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <optional>
 
@@ -199,6 +200,39 @@ struct TipCandidate {
   double volume = 0.0;  // of the extracted component, from the voxel grid
 };
 
+}  // namespace
+
+// The coarse grid SideVolume floods and its inside runs along x, built once per piece: every tip of
+// the piece measures its candidates on it. Only SideVolume reads it (the header names the type).
+struct TipVolumeGrid {
+  explicit TipVolumeGrid(const Mesh& part) : grid(voxelise(part, kVolumeResolution)) {
+    const VoxelCoord& d = grid.dims();
+    row_first_run.reserve(static_cast<std::size_t>(d[1]) * d[2] + 1);
+    for (int z = 0; z < d[2]; ++z) {
+      for (int y = 0; y < d[1]; ++y) {
+        row_first_run.push_back(static_cast<std::uint32_t>(runs.size()));
+        for (int x = 0; x < d[0]; ++x) {
+          if (!grid.inside(VoxelCoord{x, y, z})) continue;
+          const int first = x;
+          while (x + 1 < d[0] && grid.inside(VoxelCoord{x + 1, y, z})) ++x;
+          runs.push_back({first, x, y, z});
+        }
+      }
+    }
+    row_first_run.push_back(static_cast<std::uint32_t>(runs.size()));
+  }
+
+  struct Run {
+    int first, last, y, z;  // inside voxels x = first..last of row (y, z)
+  };
+  static constexpr int kVolumeResolution = 64;
+  VoxelGrid grid;
+  std::vector<Run> runs;                     // every row's inside runs, rows in index order
+  std::vector<std::uint32_t> row_first_run;  // row (y, z) holds runs [row_first_run[z·ny + y], next row's)
+};
+
+namespace {
+
 // Volume of the solid on the side {n·x > offset} of a plane, in the component holding a point:
 // counted on a coarse voxel grid (6-connected), as the growth's own estimate also counts faces it
 // reached across the plane in other components. Each tip asks for some fifty planes, so the flood
@@ -207,24 +241,9 @@ struct TipCandidate {
 // interval, found by bisection with the same test a voxel-by-voxel fill would make.
 class SideVolume {
  public:
-  explicit SideVolume(const Mesh& part) : grid_(voxelise(part, kVolumeResolution)) {
-    const VoxelCoord& d = grid_.dims();
-    row_first_run_.reserve(static_cast<std::size_t>(d[1]) * d[2] + 1);
-    for (int z = 0; z < d[2]; ++z) {
-      for (int y = 0; y < d[1]; ++y) {
-        row_first_run_.push_back(static_cast<std::uint32_t>(runs_.size()));
-        for (int x = 0; x < d[0]; ++x) {
-          if (!grid_.inside(VoxelCoord{x, y, z})) continue;
-          const int first = x;
-          while (x + 1 < d[0] && grid_.inside(VoxelCoord{x + 1, y, z})) ++x;
-          runs_.push_back({first, x, y, z});
-        }
-      }
-    }
-    row_first_run_.push_back(static_cast<std::uint32_t>(runs_.size()));
-    kept_.resize(runs_.size());
-    visited_.assign(runs_.size(), 0);
-  }
+  explicit SideVolume(const TipVolumeGrid& volumes)
+      : grid_(volumes.grid), runs_(volumes.runs), row_first_run_(volumes.row_first_run),
+        kept_(runs_.size()), visited_(runs_.size(), 0) {}
 
   double operator()(const Vec3& point, const Vec3& n, double offset) {
     ++pass_;
@@ -266,9 +285,7 @@ class SideVolume {
   }
 
  private:
-  struct Run {
-    int first, last, y, z;  // inside voxels x = first..last of row (y, z)
-  };
+  using Run = TipVolumeGrid::Run;
   struct Interval {
     int first, last;  // empty when first > last
   };
@@ -317,10 +334,9 @@ class SideVolume {
     return interval;
   }
 
-  static constexpr int kVolumeResolution = 64;
-  VoxelGrid grid_;
-  std::vector<Run> runs_;                     // every row's inside runs, rows in index order
-  std::vector<std::uint32_t> row_first_run_;  // row (y, z) holds runs [row_first_run_[z·ny + y], next row's)
+  const VoxelGrid& grid_;
+  const std::vector<Run>& runs_;
+  const std::vector<std::uint32_t>& row_first_run_;
   std::vector<KeptCache> kept_;               // per run
   std::vector<std::uint32_t> visited_;        // == pass_: reached by this pass's fill
   std::uint32_t pass_ = 0;
@@ -333,7 +349,14 @@ std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& /*ctx*/) 
   return tips_in_grid(voxelise(part, kResolution));
 }
 
+std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part) { return std::make_shared<const TipVolumeGrid>(part); }
+
 std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng) {
+  return extract_tip(part, tip, *tip_volume_grid(part), ctx, rng);
+}
+
+std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const TipVolumeGrid& volumes,
+                                       const ProcedureContext& ctx, Rng& rng) {
   if (part.n_faces() == 0 || tip.direction.isZero()) return std::nullopt;
   const std::array<Mesh::FaceHandle, 1> seeds{closest_face(part, tip.position)};
   const double reach = std::max(ctx.model_size, bounding_box(part).diagonal());
@@ -355,7 +378,7 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
     }
     return Vec3(top + 0.1 * (seed_centroid - top) - inset * seed_normal);
   };
-  SideVolume side_volume(part);
+  SideVolume side_volume(volumes);
   const FaceGraph graph(part);
   // The growths are independent and take most of the time, so they run on the pool; the volumes
   // (SideVolume keeps per-pass state) follow on this thread.
