@@ -710,6 +710,51 @@ TEST(SearchAlone, SideBySideSearchesGiveTheSameResultEveryTime) {
   }
 }
 
+// A cancel asked for while the groups' searches run side by side stops them both, even searches
+// that end before the first 200 ms poll, and reaches the caller; the stage names what was searched.
+TEST(SearchAlone, ACancelStopsTheSearchesSideBySide) {
+  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const QuarteredBeam t = quartered_beam(settings);
+  std::vector<std::string> stages;
+  PartitionOptions options;
+  options.threads = 2;
+  options.progress = [&stages](double, std::string_view stage) {
+    stages.emplace_back(stage);
+    return false;
+  };
+  PartitionResult result;
+  std::uint32_t stream = 0;
+  EXPECT_THROW(search_groups_again({t.leaves, 4}, options, settings, 300, stream, result), Cancelled);
+  ASSERT_FALSE(stages.empty());
+  EXPECT_NE(stages.front().find("a group of 3 parts alone"), std::string::npos) << stages.front();
+  EXPECT_LT(result.cuts, 300);
+
+  // Without the cancel the same searches run to the end.
+  options.progress = [](double, std::string_view) { return true; };
+  PartitionResult finished;
+  stream = 0;
+  EXPECT_EQ(search_groups_again({t.leaves, 4}, options, settings, 300, stream, finished).parts, 3);
+}
+
+// A branch is searched only while a partition completed from its pieces could make fewer parts
+// than the best found: a printable piece makes one part at least, an unprintable one two. Where
+// merges are counted, a few parts over the best may still merge below it.
+TEST(Search, ABranchIsSearchedOnlyWhileItMayMakeFewerParts) {
+  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const NodePtr prints = make_node(box(20, 20, 10), std::nullopt, settings);
+  const NodePtr does_not = make_node(i_beam(), std::nullopt, settings);
+  ASSERT_TRUE(prints->printable());
+  ASSERT_FALSE(does_not->printable());
+  const std::vector<NodePtr> pieces{prints, prints, does_not};  // four parts at least
+  EXPECT_EQ(fewest_parts_from(pieces), 4u);
+  EXPECT_TRUE(may_improve_on(pieces, 5, false));
+  EXPECT_FALSE(may_improve_on(pieces, 4, false));
+  EXPECT_FALSE(may_improve_on(pieces, 3, false));
+  EXPECT_TRUE(may_improve_on(pieces, 4, true));
+  EXPECT_TRUE(may_improve_on(pieces, 2, true));
+  EXPECT_FALSE(may_improve_on(pieces, static_cast<int>(4 - kMergeSavings), true));
+}
+
 // Without restarts a thread's search ends where it backtracks out of depth 0, as the paper's does:
 // the same search as the first of the restarting one (same random sequence), so it finds the same
 // partitions up to there, and it leaves most of a large budget unspent.

@@ -314,16 +314,9 @@ class Search {
     return proposal ? *proposal : random_plane(part.mesh, rng_);
   }
 
-  // Merging takes up to a tenth of a second and seldom saves more than this many parts.
-  static constexpr std::size_t kMergeSavings = 3;
-
-  // Whether a partition completed from `parts` can count fewer parts than the best so far:
-  // count_parts counts a partition kMergeSavings or more above the best as cut. Below a branch
-  // that cannot, the cuts only spend time.
   bool may_improve(const std::vector<NodePtr>& parts) const {
-    if (outcome_.improvements.empty()) return true;
-    const auto best = static_cast<std::size_t>(outcome_.improvements.back().partition.parts);
-    return fewest_parts_from(parts) < (settings_.count_merged_parts ? best + kMergeSavings : best);
+    return outcome_.improvements.empty() ||
+           may_improve_on(parts, outcome_.improvements.back().partition.parts, settings_.count_merged_parts);
   }
 
   // The parts a complete partition makes. Merges are counted where they could make it the best.
@@ -646,20 +639,22 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
       }
     }));
   }
-  // This thread reports progress while the searches run.
+  // This thread reports progress while the searches run, once as they start (a cancel then stops
+  // even searches shorter than the interval) and every 200 ms until they end.
   bool cancelled = false;
-  for (auto& search : searches) {
-    while (search.wait_for(std::chrono::milliseconds(200)) != std::future_status::ready) {
-      if (progress && !cancelled) {
-        const int best = monitor.best_parts.load();
-        const std::string stage =
-            best > 0 ? "searching, best " + std::to_string(best) + " parts" : "searching, no partition yet";
-        if (!progress(std::min(1.0, monitor.cuts.load() / static_cast<double>(budget)), stage)) {
-          cancelled = true;
-          monitor.cancelled = true;
-        }
-      }
+  auto report = [&] {
+    if (!progress || cancelled) return;
+    const int best = monitor.best_parts.load();
+    const std::string stage =
+        best > 0 ? "searching, best " + std::to_string(best) + " parts" : "searching, no partition yet";
+    if (!progress(std::min(1.0, monitor.cuts.load() / static_cast<double>(budget)), stage)) {
+      cancelled = true;
+      monitor.cancelled = true;
     }
+  };
+  report();
+  for (auto& search : searches) {
+    while (search.wait_for(std::chrono::milliseconds(200)) != std::future_status::ready) report();
   }
   result.threads = threads;
   std::exception_ptr failure;
@@ -786,6 +781,11 @@ std::size_t fewest_parts_from(const std::vector<NodePtr>& pieces) {
   std::size_t fewest = 0;
   for (const NodePtr& piece : pieces) fewest += piece->printable() ? 1 : 2;
   return fewest;
+}
+
+bool may_improve_on(const std::vector<NodePtr>& pieces, int best, bool count_merged_parts) {
+  const auto bound = static_cast<std::size_t>(best) + (count_merged_parts ? kMergeSavings : 0);
+  return fewest_parts_from(pieces) < bound;
 }
 
 SearchSettings alone(const SearchSettings& settings, std::size_t parts) {

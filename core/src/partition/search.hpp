@@ -138,6 +138,15 @@ std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& le
 // that prints, two at least for each that does not.
 std::size_t fewest_parts_from(const std::vector<NodePtr>& pieces);
 
+// Merging takes up to a tenth of a second and seldom saves more than this many parts.
+inline constexpr std::size_t kMergeSavings = 3;
+
+// Whether a partition completed from `pieces` can make fewer parts than `best`, one found before:
+// where merges are counted, a partition kMergeSavings or more above the best counts as cut (the
+// search does not merge it), and below that one may merge into fewer. Below a branch that cannot
+// improve, the cuts only spend time: the search does not go there.
+bool may_improve_on(const std::vector<NodePtr>& pieces, int best, bool count_merged_parts);
+
 // Settings for searching a piece of `parts` parts alone, where only fewer parts can replace them:
 // its leaves are not merged with the rest's there, and the depth bound keeps to partitions of fewer
 // parts (a piece of three: one cut).
