@@ -118,7 +118,8 @@ struct Growth {
   std::optional<Mesh::VertexHandle> limiting_vertex;  // its vertex closest to the reference
   bool exhausted = false;  // every reachable face was printable: the whole component is printable
   // Volume enclosed by the visited faces and the plane {direction·x = stop_height} (faces crossing
-  // that plane count whole, so it is an estimate); exact for an exhausted closed component.
+  // that plane count whole, so it is an estimate); exact for an exhausted closed component. 0 when
+  // the growth was asked not to measure it.
   double volume = 0.0;
 };
 Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle> seeds,
@@ -145,9 +146,11 @@ struct FaceGraph {
   std::vector<int> first_face_of_vertex;     // faces around v: faces_of_vertex[first[v] .. first[v + 1])
   std::vector<int> faces_of_vertex;
 };
+// Whether a growth measures Growth::volume (tip extraction measures its own on a voxel grid).
+enum class GrowthVolume { measured, not_needed };
 Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHandle> seeds,
                              const Vec3& build_direction, double bed_height, const Vec3& sweep,
-                             const ProcedureContext& ctx);
+                             const ProcedureContext& ctx, GrowthVolume volume = GrowthVolume::measured);
 
 // §4.1 Algorithm 1: the largest printable sub-part above `base`, with plane rotations towards the
 // limiting vertex (15° halving to 0.1°): the union of every rotation's sub-part (the plane of the

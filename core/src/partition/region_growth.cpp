@@ -192,7 +192,8 @@ Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle>
 
 Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHandle> seeds,
                              const Vec3& build_direction, double bed_height, const Vec3& sweep,
-                             const ProcedureContext& ctx) {
+                             const ProcedureContext& ctx, GrowthVolume volume) {
+  const bool measure = volume == GrowthVolume::measured;
   const Vec3& d = build_direction;
   const double min_dot = cpa_min_dot(ctx);
   const double eps = height_epsilon(ctx);
@@ -268,13 +269,13 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
           if (sweep.dot(point(c[1])) < sweep.dot(point(lowest))) lowest = c[1];
           if (sweep.dot(point(c[2])) < sweep.dot(point(lowest))) lowest = c[2];
           growth.limiting_vertex = Mesh::VertexHandle(lowest);
-          growth.volume = enclosed_volume(growth.stop_height);
+          if (measure) growth.volume = enclosed_volume(growth.stop_height);
           return growth;
         }
       }
     }
     queue.pop();
-    visited.push_back(top.face);
+    if (measure) visited.push_back(top.face);
     for (int v : c) {
       for (int g : part.faces_around(v)) {
         if (state[static_cast<std::size_t>(g)] == 0) {
@@ -290,7 +291,7 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
     if (c[0] >= 0) top_height = std::max({top_height, sweep.dot(point(c[0])), sweep.dot(point(c[1])), sweep.dot(point(c[2]))});
   }
   growth.stop_height = top_height;
-  growth.volume = enclosed_volume(growth.stop_height);
+  if (measure) growth.volume = enclosed_volume(growth.stop_height);
   return growth;
 }
 

@@ -385,7 +385,7 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const T
   auto grow = [&](const Vec3& n) {
     double lowest = std::numeric_limits<double>::infinity();
     for (const Vec3& p : graph.points) lowest = std::min(lowest, n.dot(p));
-    return TipCandidate{n, grow_printable_region(graph, seeds, n, lowest - reach, -n, ctx)};
+    return TipCandidate{n, grow_printable_region(graph, seeds, n, lowest - reach, -n, ctx, GrowthVolume::not_needed)};
   };
   auto measure = [&](TipCandidate& c) {
     c.volume = side_volume(anchor_of(c.build_direction), c.build_direction, -c.growth.stop_height);
