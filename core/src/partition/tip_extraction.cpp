@@ -34,11 +34,14 @@ double degrees(double rad) { return rad * 180.0 / std::numbers::pi; }
 
 // Σ of the 27 samples {c + step·(a,b,c) : a,b,c ∈ {-1,0,1}}, samples beyond the grid reading -1;
 // computed separably, one axis at a time. The sums lie in [-27, 27], so bytes hold them: the passes
-// run over a quarter of the memory ints would take.
-std::vector<std::int8_t> dilated_box_sum(const VoxelGrid& grid, int step) {
+// run over a quarter of the memory ints would take. The sums go to `sums`, `work` holds the middle
+// pass; the levels reuse both.
+void dilated_box_sum(const VoxelGrid& grid, int step, std::vector<std::int8_t>& sums, std::vector<std::int8_t>& work) {
   const VoxelCoord& n = grid.dims();
-  std::vector<std::int8_t> current(grid.values().begin(), grid.values().end());
-  std::vector<std::int8_t> next(current.size());
+  sums.resize(grid.size());
+  work.resize(grid.size());
+  const std::array<const std::int8_t*, 3> source{grid.values().data(), sums.data(), work.data()};
+  const std::array<std::int8_t*, 3> target{sums.data(), work.data(), sums.data()};
   int outside = -1;  // the value of one out-of-grid sample after the axes summed so far
   std::size_t stride = 1;
   for (int axis = 0; axis < 3; ++axis) {
@@ -48,9 +51,9 @@ std::vector<std::int8_t> dilated_box_sum(const VoxelGrid& grid, int step) {
     const std::size_t back = stride * static_cast<std::size_t>(step);
     const std::size_t head = std::min(back, block);
     const std::size_t tail = std::max(head, block - head);
-    for (std::size_t start = 0; start < current.size(); start += block) {
-      const std::int8_t* in = current.data() + start;
-      std::int8_t* out = next.data() + start;
+    for (std::size_t start = 0; start < grid.size(); start += block) {
+      const std::int8_t* in = source[static_cast<std::size_t>(axis)] + start;
+      std::int8_t* out = target[static_cast<std::size_t>(axis)] + start;
       for (std::size_t p = 0; p < head; ++p) {
         out[p] = static_cast<std::int8_t>(in[p] + outside + (p + back < block ? in[p + back] : outside));
       }
@@ -59,11 +62,9 @@ std::vector<std::int8_t> dilated_box_sum(const VoxelGrid& grid, int step) {
         out[p] = static_cast<std::int8_t>(in[p] + (p >= back ? in[p - back] : outside) + outside);
       }
     }
-    current.swap(next);
     outside *= 3;
     stride = block;
   }
-  return current;
 }
 
 // The best of the 26 templates at a voxel whose centre is inside, from the box sum S of its samples:
@@ -103,10 +104,17 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
   constexpr std::int8_t kNoResponse = std::numeric_limits<std::int8_t>::max();
   std::vector<std::int8_t> best_sum(size, kNoResponse);
   std::vector<std::int8_t> best_level(size, 0);
+  // Only inside voxels respond, and they are a fraction of the grid: the passes after the box sums
+  // visit them alone, in index order.
+  std::vector<std::uint32_t> inside;
+  for (std::size_t i = 0; i < size; ++i) {
+    if (grid.inside(i)) inside.push_back(static_cast<std::uint32_t>(i));
+  }
+  std::vector<std::int8_t> sums, work;
   for (int l = 0; l < kLevels; ++l) {
-    const std::vector<std::int8_t> sums = dilated_box_sum(grid, 1 << l);
-    for (std::size_t i = 0; i < size; ++i) {
-      if (grid.inside(i) && sums[i] > -25 && sums[i] < best_sum[i]) {
+    dilated_box_sum(grid, 1 << l, sums, work);
+    for (const std::uint32_t i : inside) {
+      if (sums[i] > -25 && sums[i] < best_sum[i]) {
         best_sum[i] = sums[i];
         best_level[i] = static_cast<std::int8_t>(l);
       }
@@ -123,7 +131,7 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
     return j < i;
   };
   std::vector<Detection> detections;
-  for (std::size_t i = 0; i < size; ++i) {
+  for (const std::size_t i : inside) {
     if (best_sum[i] == kNoResponse) continue;
     const double response = best_template_response(best_sum[i]);
     if (!(response >= kThreshold)) continue;
