@@ -89,9 +89,10 @@ int label_components(std::size_t n_tris, ComponentScratch& scratch) {
   return count;
 }
 
-// The mesh of component triangles by_component[t_begin, t_end).
-Mesh build_component(const std::vector<Vec3>& points, const Triangles& triangles, int t_begin, int t_end,
-                     ComponentScratch& scratch) {
+// Fills the empty `mesh` with component triangles by_component[t_begin, t_end). (In place: OpenMesh's
+// meshes have no move constructor, so returning one into a vector would copy it.)
+void build_component(const std::vector<Vec3>& points, const Triangles& triangles, int t_begin, int t_end,
+                     ComponentScratch& scratch, Mesh& mesh) {
   const auto& opposite = scratch.opposite;
   const auto& by_component = scratch.by_component;
   auto& local_vertex = scratch.local_vertex;
@@ -118,7 +119,6 @@ Mesh build_component(const std::vector<Vec3>& points, const Triangles& triangles
 
   // Closed: every edge has two halfedges, so a component of n triangles has 3n/2 edges. Sizing the
   // arrays once and filling the connectivity in place avoids add_face's fan searches.
-  Mesh mesh;
   const int n_tris = t_end - t_begin;
   mesh.resize(source_point.size(), static_cast<std::size_t>(n_tris) * 3 / 2, n_tris);
   for (std::size_t v = 0; v < source_point.size(); ++v) {
@@ -155,7 +155,6 @@ Mesh build_component(const std::vector<Vec3>& points, const Triangles& triangles
     mesh.set_halfedge_handle(Mesh::VertexHandle(static_cast<int>(v)),
                              Mesh::HalfedgeHandle(om_halfedge[fan_start[v]]));
   }
-  return mesh;
 }
 
 }  // namespace
@@ -182,9 +181,9 @@ std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Trian
 
   scratch.local_vertex.assign(triangles.size() * 3, -1);
   scratch.om_halfedge.resize(triangles.size() * 3);
-  parts.reserve(n_components);
+  parts.resize(static_cast<std::size_t>(n_components));
   for (int c = 0; c < n_components; ++c) {
-    parts.push_back(build_component(points, triangles, first_tri[c], first_tri[c + 1], scratch));
+    build_component(points, triangles, first_tri[c], first_tri[c + 1], scratch, parts[static_cast<std::size_t>(c)]);
   }
   return parts;
 }

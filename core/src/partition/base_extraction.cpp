@@ -122,7 +122,7 @@ void unite_sub_parts(const Mesh& part, CutProposal& largest, const std::vector<P
     const bool apart = std::all_of(taken.begin(), taken.end(),
                                    [&](const Plane& t) { return plane.normal.dot(t.normal) < cos_min; });
     if (!apart || !may_add(part, plane, taken, margin)) continue;
-    if (!complex) complex = CellComplex(part).cut(largest.plane);
+    if (!complex) complex = CellComplex::borrowing(part).cut(largest.plane);
     if (!complex) return;
     std::optional<CellComplex> next = complex->cut(plane);
     if (!next) continue;

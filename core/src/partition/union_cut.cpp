@@ -176,6 +176,14 @@ bool has_needle_at(std::span<const Mesh> pieces, const Plane& plane, double leng
 CellComplex::CellComplex(const Mesh& part)
     : on_plane_(1e-6 * bounding_box(part).diagonal()), cells_{Cell{std::make_shared<const Mesh>(part), {}}} {}
 
+CellComplex CellComplex::borrowing(const Mesh& part) {
+  CellComplex complex;
+  complex.on_plane_ = 1e-6 * bounding_box(part).diagonal();
+  // An aliasing pointer that owns nothing.
+  complex.cells_.push_back(Cell{std::shared_ptr<const Mesh>(std::shared_ptr<const Mesh>(), &part), {}});
+  return complex;
+}
+
 std::optional<CellComplex> CellComplex::cut(const Plane& plane) const {
   CellComplex next;
   next.on_plane_ = on_plane_;
@@ -200,8 +208,11 @@ std::optional<CellComplex> CellComplex::cut(const Plane& plane) const {
       }
       CutResult result = plane_cut(*cell.mesh, plane, on_plane_);
       for (auto [pieces, s] : {std::pair{&result.above, 1}, std::pair{&result.below, -1}}) {
-        for (Mesh& piece : *pieces) {
-          Cell split{std::make_shared<const Mesh>(std::move(piece)), cell.sides};
+        // The cells point into their side's vector, which they keep alive: moving a vector moves
+        // no mesh, where moving an OpenMesh mesh copies it.
+        const auto side = std::make_shared<const std::vector<Mesh>>(std::move(*pieces));
+        for (const Mesh& piece : *side) {
+          Cell split{std::shared_ptr<const Mesh>(side, &piece), cell.sides};
           split.sides.push_back(static_cast<signed char>(s));
           next.cells_.push_back(std::move(split));
         }
@@ -272,7 +283,7 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
 
 std::optional<UnionCut> union_cut(const Mesh& part, std::span<const Plane> planes, int side, const Vec3& anchor,
                                   double length_scale) {
-  std::optional<CellComplex> complex = CellComplex(part);
+  std::optional<CellComplex> complex = CellComplex::borrowing(part);
   for (const Plane& plane : planes) {
     complex = complex->cut(plane);
     if (!complex) return std::nullopt;

@@ -24,6 +24,9 @@ struct UnionCut {
 class CellComplex {
  public:
   explicit CellComplex(const Mesh& part);
+  // The same with the part itself, not a copy, as its first cell: for a complex (and what it is
+  // cut into) that does not outlive the part.
+  static CellComplex borrowing(const Mesh& part);
   // This complex cut by one more plane; nullopt when a cut fails.
   std::optional<CellComplex> cut(const Plane& plane) const;
   // union_cut over the planes cut so far; `rest` is left empty unless `with_rest`.
