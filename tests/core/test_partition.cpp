@@ -541,7 +541,7 @@ SlicedBeam sliced_beam(const SearchSettings& settings) {
   CutResult lower = plane_cut(beam->mesh, Plane{Vec3::UnitZ(), 20.0});
   CutResult upper = plane_cut(lower.above.at(0), Plane{Vec3::UnitZ(), 40.0});
   for (Mesh* slab : {&lower.below.at(0), &upper.below.at(0), &upper.above.at(0)}) {
-    auto leaf = make_node(std::move(*slab), std::nullopt, settings);
+    auto leaf = make_node(*slab, std::nullopt, settings);
     leaf->parent = t.beam;
     t.leaves.push_back(leaf);
   }
@@ -594,7 +594,7 @@ QuarteredBeam quartered_beam(const SearchSettings& settings) {
   QuarteredBeam t;
   t.beam = make_node(i_beam(), std::nullopt, settings);
   auto leaf = [&](Mesh mesh, const NodePtr& parent, const Plane& cut, int cut_id) {
-    auto node = make_node(std::move(mesh), std::nullopt, settings);
+    auto node = make_node(mesh, std::nullopt, settings);
     node->parent = parent;
     node->cut = cut;
     node->cut_id = cut_id;

@@ -120,7 +120,7 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
   auto unite = [&](LeafSet set, const std::vector<Vec3>& hints) -> NodePtr {
     std::optional<Mesh> united = cells->unite(set);
     if (!united) return nullptr;
-    auto merged = union_node(std::move(*united), piece, cells->planes_of(set), hints, settings);
+    auto merged = union_node(*united, piece, cells->planes_of(set), hints, settings);
     return merged->printable() ? merged : nullptr;
   };
 
@@ -292,12 +292,12 @@ std::vector<Plane> LeafCells::planes_of(LeafSet set) const {
   return planes;
 }
 
-std::shared_ptr<Node> union_node(Mesh mesh, const NodePtr& piece, std::vector<Plane> planes,
+std::shared_ptr<Node> union_node(const Mesh& mesh, const NodePtr& piece, std::vector<Plane> planes,
                                  std::span<const Vec3> hints, const SearchSettings& settings) {
   auto node = std::make_shared<Node>();
   node->build_direction = printable_direction(mesh, hints, settings);
   node->volume = signed_volume(mesh);
-  node->mesh = std::move(mesh);
+  node->mesh = mesh;
   node->input_piece = piece;
   node->bounding_planes = std::move(planes);
   return node;

@@ -214,8 +214,8 @@ std::vector<partition::NodePtr> judged_components(const Mesh& mesh, const Partit
                                                   const partition::SearchSettings& settings) {
   if (options.progress && !options.progress(0.0, "judging the input")) throw Cancelled();
   std::vector<partition::NodePtr> roots;
-  for (Mesh& component : components(mesh)) {
-    roots.push_back(partition::make_node(std::move(component), std::nullopt, settings));
+  for (const Mesh& component : components(mesh)) {
+    roots.push_back(partition::make_node(component, std::nullopt, settings));
   }
   return roots;
 }

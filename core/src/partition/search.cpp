@@ -42,10 +42,17 @@ bool cut_has_needle(const CutResult& result, const Plane& plane, double length_s
 }
 
 // The pieces a proposal's cut makes, the extracted sub-part at index `extracted`; a single piece
-// when the cut missed. Empty when the cut failed.
+// when the cut missed. Empty when the cut failed. They point into the cut's own meshes (moving a
+// vector moves none of them, where moving an OpenMesh mesh copies it) or into the proposal's.
 struct ProposalPieces {
-  std::vector<Mesh> meshes;
+  std::vector<const Mesh*> meshes;
   std::size_t extracted = 0;
+  std::vector<Mesh> own, more_own;
+  void point_at_own() {
+    for (const std::vector<Mesh>* side : {&own, &more_own}) {
+      for (const Mesh& m : *side) meshes.push_back(&m);
+    }
+  }
 };
 
 ProposalPieces single_plane_pieces(const Mesh& mesh, const CutProposal& proposal, double length_scale) {
@@ -68,8 +75,9 @@ ProposalPieces single_plane_pieces(const Mesh& mesh, const CutProposal& proposal
       pieces.extracted = i;
     }
   }
-  for (Mesh& m : extracted_side) pieces.meshes.push_back(std::move(m));
-  for (Mesh& m : other_side) pieces.meshes.push_back(std::move(m));
+  pieces.own = std::move(extracted_side);
+  pieces.more_own = std::move(other_side);
+  pieces.point_at_own();
   return pieces;
 }
 
@@ -80,8 +88,8 @@ ProposalPieces union_pieces(const Mesh& mesh, const CutProposal& proposal, const
   ProposalPieces pieces;
   if (proposal.united) {
     // Base extraction judged these pieces already.
-    pieces.meshes.push_back(proposal.united->extracted);
-    pieces.meshes.insert(pieces.meshes.end(), proposal.united->rest.begin(), proposal.united->rest.end());
+    pieces.meshes.push_back(&proposal.united->extracted);
+    for (const Mesh& m : proposal.united->rest) pieces.meshes.push_back(&m);
     return pieces;
   }
   std::vector<Plane> planes{proposal.plane};
@@ -89,9 +97,10 @@ ProposalPieces union_pieces(const Mesh& mesh, const CutProposal& proposal, const
   std::optional<UnionCut> cut =
       union_cut(mesh, planes, proposal.extracted_side, proposal.anchor, needle_length_scale(settings.ctx));
   if (!cut || cut->rest.empty()) return {};
-  pieces.meshes.push_back(std::move(cut->extracted));
-  for (Mesh& m : cut->rest) pieces.meshes.push_back(std::move(m));
-  if (proposal.build_direction && !printable_from(pieces.meshes.front(), *proposal.build_direction, settings)) return {};
+  pieces.own.push_back(std::move(cut->extracted));
+  pieces.more_own = std::move(cut->rest);
+  pieces.point_at_own();
+  if (proposal.build_direction && !printable_from(*pieces.meshes.front(), *proposal.build_direction, settings)) return {};
   return pieces;
 }
 
@@ -126,15 +135,15 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     // A remainder often prints from its new cap, or the way the parent would have.
     const double side = extracted ? proposal.extracted_side : -proposal.extracted_side;
     hints.push_back(Vec3(proposal.plane.normal * side));
-    directions[i] = printable_direction(cut.meshes[i], hints, settings);
+    directions[i] = printable_direction(*cut.meshes[i], hints, settings);
   });
   for (std::size_t i = 0; i < count; ++i) {
     const bool extracted = i == cut.extracted;
-    Mesh& mesh = cut.meshes[i];
+    const Mesh& mesh = *cut.meshes[i];
     auto node = std::make_shared<Node>();
     node->build_direction = directions[i];
     node->volume = signed_volume(mesh);
-    node->mesh = std::move(mesh);
+    node->mesh = mesh;
     node->parent = parent;
     node->cut = proposal.plane;
     if (united) node->cut_union_with = proposal.union_with;
@@ -549,13 +558,13 @@ bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSetting
   return prints_from(mesh, direction, settings.ctx) && fits(mesh, direction, settings.bed);
 }
 
-std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings) {
+std::shared_ptr<Node> make_node(const Mesh& mesh, std::optional<Vec3> hint, const SearchSettings& settings) {
   auto node = std::make_shared<Node>();
   std::vector<Vec3> hints;
   if (hint) hints.push_back(*hint);
   node->build_direction = printable_direction(mesh, hints, settings);
   node->volume = signed_volume(mesh);
-  node->mesh = std::move(mesh);
+  node->mesh = mesh;
   return node;
 }
 
@@ -901,7 +910,7 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
         Group& group = groups[k + j];
         std::vector<Vec3> hints;
         for (const NodePtr& member : group.members) hints.push_back(*member->build_direction);
-        united[j] = union_node(std::move(group.mesh), group.piece, std::move(group.planes), hints, settings);
+        united[j] = union_node(group.mesh, group.piece, std::move(group.planes), hints, settings);
         if (united[j]->printable()) continue;
         search_of[j] = searches.size();
         searches.push_back({united[j], piece_settings, share, stream++});

@@ -109,7 +109,7 @@ bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSetting
 std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings);
 
 // A piece judged for printability: the hinted direction first, then find_build_direction.
-std::shared_ptr<Node> make_node(Mesh mesh, std::optional<Vec3> hint, const SearchSettings& settings);
+std::shared_ptr<Node> make_node(const Mesh& mesh, std::optional<Vec3> hint, const SearchSettings& settings);
 
 // The search threads options.threads asks for (0: one per core).
 int search_threads(const PartitionOptions& options);
@@ -231,7 +231,7 @@ class LeafCells {
 
 // A union of leaves of `piece` as a node with no parent (printable or not, as judged from `hints`
 // then find_build_direction), bounded there by `planes`.
-std::shared_ptr<Node> union_node(Mesh mesh, const NodePtr& piece, std::vector<Plane> planes,
+std::shared_ptr<Node> union_node(const Mesh& mesh, const NodePtr& piece, std::vector<Plane> planes,
                                  std::span<const Vec3> hints, const SearchSettings& settings);
 // The fewest of `groups` that cover `all` exactly, as indices into `groups`, ties to the cover met
 // first (each leaf's lowest-index group first); empty when none covers it. merge_interfacing_parts
