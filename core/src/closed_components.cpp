@@ -15,29 +15,37 @@ int from_vertex(const Triangles& tris, int h) { return tris[h / 3][h % 3]; }
 int prev_halfedge(int h) { return h - h % 3 + (h % 3 + 2) % 3; }
 int next_halfedge(int h) { return h - h % 3 + (h % 3 + 1) % 3; }
 
-// scratch.opposite[h] for every halfedge, found through a per-vertex list of outgoing halfedges.
-void pair_halfedges(std::size_t n_points, const Triangles& tris, ComponentScratch& scratch) {
+// scratch.opposite[h] for every halfedge: `known`'s where it has one (if given), the others found
+// through a per-vertex list of the outgoing halfedges still unpaired.
+void pair_halfedges(std::size_t n_points, const Triangles& tris, const std::vector<int>* known,
+                    ComponentScratch& scratch) {
   const int n_tris = static_cast<int>(tris.size());
+  auto& opposite = scratch.opposite;
+  if (known != nullptr) {
+    opposite.assign(known->begin(), known->end());
+  } else {
+    opposite.assign(tris.size() * 3, -1);
+  }
   auto& first_out = scratch.first_out;
   first_out.assign(n_points + 1, 0);
-  for (const auto& t : tris) {
-    ++first_out[t[0] + 1];
-    ++first_out[t[1] + 1];
-    ++first_out[t[2] + 1];
+  for (int t = 0; t < n_tris; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      if (opposite[3 * t + k] < 0) ++first_out[tris[t][k] + 1];
+    }
   }
   std::partial_sum(first_out.begin(), first_out.end(), first_out.begin());
   auto& outgoing = scratch.outgoing;
-  outgoing.resize(tris.size() * 3);
+  outgoing.resize(static_cast<std::size_t>(first_out.back()));
   for (int t = 0; t < n_tris; ++t) {
     // first_out[v] serves as v's fill cursor and ends up at v's end...
-    for (int k = 0; k < 3; ++k) outgoing[first_out[tris[t][k]]++] = {tris[t][(k + 1) % 3], 3 * t + k};
+    for (int k = 0; k < 3; ++k) {
+      if (opposite[3 * t + k] < 0) outgoing[first_out[tris[t][k]]++] = {tris[t][(k + 1) % 3], 3 * t + k};
+    }
   }
   // ...so shifting it back one vertex restores the starts.
   for (std::size_t v = n_points; v > 0; --v) first_out[v] = first_out[v - 1];
   first_out[0] = 0;
 
-  auto& opposite = scratch.opposite;
-  opposite.assign(tris.size() * 3, -1);
   for (int t = 0; t < n_tris; ++t) {
     for (int k = 0; k < 3; ++k) {
       const int h = 3 * t + k;
@@ -157,13 +165,11 @@ void build_component(const std::vector<Vec3>& points, const Triangles& triangles
   }
 }
 
-}  // namespace
-
-std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Triangles& triangles,
-                                    ComponentScratch& scratch) {
+std::vector<Mesh> components_of(const std::vector<Vec3>& points, const Triangles& triangles,
+                                const std::vector<int>* known_opposite, ComponentScratch& scratch) {
   std::vector<Mesh> parts;
   if (triangles.empty()) return parts;
-  pair_halfedges(points.size(), triangles, scratch);
+  pair_halfedges(points.size(), triangles, known_opposite, scratch);
   const int n_components = label_components(triangles.size(), scratch);
 
   // Triangles grouped by component, in input order within each.
@@ -186,6 +192,18 @@ std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Trian
     build_component(points, triangles, first_tri[c], first_tri[c + 1], scratch, parts[static_cast<std::size_t>(c)]);
   }
   return parts;
+}
+
+}  // namespace
+
+std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Triangles& triangles,
+                                    ComponentScratch& scratch) {
+  return components_of(points, triangles, nullptr, scratch);
+}
+
+std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Triangles& triangles,
+                                    ComponentScratch& scratch, const std::vector<int>& known_opposite) {
+  return components_of(points, triangles, &known_opposite, scratch);
 }
 
 }  // namespace splitprint::core::detail

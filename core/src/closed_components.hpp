@@ -37,5 +37,11 @@ struct ComponentScratch {
 std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
                                     const std::vector<std::array<int, 3>>& triangles,
                                     ComponentScratch& scratch);
+// The same where the caller knows the opposite of some halfedges (halfedge 3t + k runs from corner k
+// to corner k + 1 of triangle t): known_opposite holds it for each halfedge, or -1, and must pair
+// them both ways. Only the others are searched for.
+std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
+                                    const std::vector<std::array<int, 3>>& triangles,
+                                    ComponentScratch& scratch, const std::vector<int>& known_opposite);
 
 }  // namespace splitprint::core::detail

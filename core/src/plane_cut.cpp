@@ -33,6 +33,10 @@ struct SplitSurface {
   // The border of the part above, as directed edges: counter-clockwise around the material seen
   // from the normal's side. The part below has the same border reversed.
   std::vector<Segment> section;
+  // Per input face that went whole to one side: that side (+1/-1, else 0) and its index there. A
+  // whole face's triangle has the face's halfedges in order, from its first halfedge on.
+  std::vector<signed char> whole_side;
+  std::vector<int> whole_index;
   // Working arrays: signed distance and side (-1, 0, +1) per vertex, crossing point id per edge.
   std::vector<double> distance;
   std::vector<signed char> side;
@@ -44,6 +48,7 @@ struct SplitSurface {
 struct CutWorkspace {
   SplitSurface split;
   detail::ComponentScratch components;
+  std::vector<int> known_opposite;
 };
 
 CutWorkspace& workspace() {
@@ -114,6 +119,10 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
   auto emit = [&](int to_side, const Triangle& t) {
     if (keep_pieces) (to_side > 0 ? out.above : out.below).push_back(t);
   };
+  if (keep_pieces) {
+    out.whole_side.assign(mesh.n_faces(), 0);
+    out.whole_index.resize(mesh.n_faces());
+  }
 
   for (auto f : mesh.faces()) {
     const auto h0 = mesh.halfedge_handle(f);
@@ -128,6 +137,11 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
 
     if (!has_above || !has_below) {
       const int face_side = has_above ? 1 : has_below ? -1 : coplanar_side(v[0], v[1], v[2]);
+      if (keep_pieces) {
+        out.whole_side[static_cast<std::size_t>(f.idx())] = static_cast<signed char>(face_side);
+        out.whole_index[static_cast<std::size_t>(f.idx())] =
+            static_cast<int>((face_side > 0 ? out.above : out.below).size());
+      }
       emit(face_side, v);
       // Edges in the plane between a face above and one below border the section.
       if (face_side > 0) {
@@ -175,6 +189,28 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
   }
 }
 
+// The opposite of every halfedge of a side's triangles that the mesh pairs already: a whole face's
+// halfedge whose opposite's face went whole to the same side (-1 for the rest, which
+// closed_components pairs by search: the split faces' pieces, the cap, the whole faces beside them).
+void pair_whole_faces(const Mesh& mesh, const SplitSurface& split, int side, std::size_t n_triangles,
+                      std::vector<int>& opposite) {
+  opposite.assign(3 * n_triangles, -1);
+  for (auto f : mesh.faces()) {
+    const auto fi = static_cast<std::size_t>(f.idx());
+    if (split.whole_side[fi] != side) continue;
+    const int t = split.whole_index[fi];
+    auto h = mesh.halfedge_handle(f);
+    for (int k = 0; k < 3; ++k, h = mesh.next_halfedge_handle(h)) {
+      const auto o = mesh.opposite_halfedge_handle(h);
+      const auto g = mesh.face_handle(o);
+      if (!g.is_valid() || split.whole_side[static_cast<std::size_t>(g.idx())] != side) continue;
+      const auto first = mesh.halfedge_handle(g);
+      const int position = o == first ? 0 : o == mesh.next_halfedge_handle(first) ? 1 : 2;
+      opposite[static_cast<std::size_t>(3 * t + k)] = 3 * split.whole_index[static_cast<std::size_t>(g.idx())] + position;
+    }
+  }
+}
+
 // Area of the triangles projected onto the plane.
 double area_in_plane(const std::vector<Vec3>& points, const std::vector<Triangle>& triangles, const Plane& plane) {
   double area = 0.0;
@@ -201,8 +237,11 @@ CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolera
   }
   CutResult result;
   result.cap_area = area_in_plane(split.points, cap, plane);
-  result.above = detail::closed_components(split.points, split.above, work.components);
-  result.below = detail::closed_components(split.points, split.below, work.components);
+  // The mesh's own connectivity pairs most halfedges; only those near the section are searched.
+  pair_whole_faces(mesh, split, 1, split.above.size(), work.known_opposite);
+  result.above = detail::closed_components(split.points, split.above, work.components, work.known_opposite);
+  pair_whole_faces(mesh, split, -1, split.below.size(), work.known_opposite);
+  result.below = detail::closed_components(split.points, split.below, work.components, work.known_opposite);
   return result;
 }
 
