@@ -58,13 +58,22 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
   std::vector<Vec3> normal(nf);
   for (auto f : part.faces()) normal[f.idx()] = face_unit_normal(part, f);
 
+  // Every face is in one region, most of them in a region of their own: the regions are kept flat
+  // (faces in region order, one span each) and become PlanarRegions only when usable.
+  struct Region {
+    std::size_t first_face, end_face;
+    Vec3 normal;
+    double offset, area;
+  };
   std::vector<int> region_of(nf, -1);
-  std::vector<PlanarRegion> regions;
+  std::vector<Region> regions;
+  std::vector<Mesh::FaceHandle> region_faces;
+  region_faces.reserve(nf);
   std::vector<Mesh::FaceHandle> stack;
   for (auto f0 : part.faces()) {
     if (region_of[f0.idx()] >= 0 || normal[f0.idx()].isZero()) continue;
     const int id = static_cast<int>(regions.size());
-    PlanarRegion region{{}, Vec3::Zero(), 0.0, 0.0};
+    Region region{region_faces.size(), 0, Vec3::Zero(), 0.0, 0.0};
     const Vec3 n0 = normal[f0.idx()];
     Vec3 weighted = Vec3::Zero();
     Vec3 centroid_sum = Vec3::Zero();
@@ -73,7 +82,7 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
     while (!stack.empty()) {
       const auto f = stack.back();
       stack.pop_back();
-      region.faces.push_back(f);
+      region_faces.push_back(f);
       const double a = face_area(part, f);
       region.area += a;
       weighted += a * normal[f.idx()];
@@ -87,9 +96,10 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
         }
       }
     }
+    region.end_face = region_faces.size();
     region.normal = weighted.normalized();
     region.offset = region.normal.dot(centroid_sum / region.area);
-    regions.push_back(std::move(region));
+    regions.push_back(region);
   }
 
   // Keep regions that can be a bed: no face around them below the plane, none beyond θcrit from
@@ -100,11 +110,13 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
   std::vector<PlanarRegion> bases;
   std::vector<int> seen(nf, -1);
   for (std::size_t id = 0; id < regions.size(); ++id) {
-    const PlanarRegion& region = regions[id];
+    const Region& region = regions[id];
+    const std::span<const Mesh::FaceHandle> faces(region_faces.data() + region.first_face,
+                                                  region.end_face - region.first_face);
     const Vec3 d = -region.normal;
     const double bed = -region.offset;
     bool usable = true;
-    for (auto f : region.faces) {
+    for (auto f : faces) {
       for (auto v : part.fv_range(f)) {
         for (auto g : part.vf_range(v)) {
           if (region_of[g.idx()] == static_cast<int>(id) || seen[g.idx()] == static_cast<int>(id)) continue;
@@ -122,7 +134,7 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
       }
       if (!usable) break;
     }
-    if (usable) bases.push_back(region);
+    if (usable) bases.push_back({{faces.begin(), faces.end()}, region.normal, region.offset, region.area});
   }
   return bases;
 }
