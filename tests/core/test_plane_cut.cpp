@@ -222,6 +222,10 @@ TEST(PlaneCut, OpenMeshIsRejected) {
   b.delete_face(*b.faces_begin(), false);
   b.garbage_collection();
   EXPECT_THROW(core::plane_cut(b, plane(0, 0, 1, 0.5)), core::InvalidMesh);
+  // Also where every face goes whole to one side and the mesh's own halfedge pairs are kept: the
+  // hole's border has no pair there, and is searched for.
+  EXPECT_THROW(core::plane_cut(b, plane(0, 0, 1, 5.0)), core::InvalidMesh);
+  EXPECT_THROW(core::plane_cut(b, plane(0, 0, 1, -5.0)), core::InvalidMesh);
 }
 
 }  // namespace

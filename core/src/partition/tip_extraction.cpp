@@ -6,6 +6,7 @@
 #include "partition/voxel_grid.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
