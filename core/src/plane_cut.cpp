@@ -48,7 +48,7 @@ struct SplitSurface {
 struct CutWorkspace {
   SplitSurface split;
   detail::ComponentScratch components;
-  std::vector<int> known_opposite;
+  std::vector<int> known_above, known_below;  // pair_whole_faces' pairs per side
 };
 
 CutWorkspace& workspace() {
@@ -189,16 +189,18 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
   }
 }
 
-// The opposite of every halfedge of a side's triangles that the mesh pairs already: a whole face's
-// halfedge whose opposite's face went whole to the same side (-1 for the rest, which
+// The opposite of every halfedge of each side's triangles that the mesh pairs already: a whole
+// face's halfedge whose opposite's face went whole to the same side (-1 for the rest, which
 // closed_components pairs by search: the split faces' pieces, the cap, the whole faces beside them).
-void pair_whole_faces(const Mesh& mesh, const SplitSurface& split, int side, std::size_t n_triangles,
-                      std::vector<int>& opposite) {
-  opposite.assign(3 * n_triangles, -1);
+void pair_whole_faces(const Mesh& mesh, const SplitSurface& split, std::vector<int>& above,
+                      std::vector<int>& below) {
+  above.assign(3 * split.above.size(), -1);
+  below.assign(3 * split.below.size(), -1);
   for (auto f : mesh.faces()) {
-    const auto fi = static_cast<std::size_t>(f.idx());
-    if (split.whole_side[fi] != side) continue;
-    const int t = split.whole_index[fi];
+    const signed char side = split.whole_side[static_cast<std::size_t>(f.idx())];
+    if (side == 0) continue;
+    std::vector<int>& opposite = side > 0 ? above : below;
+    const int t = split.whole_index[static_cast<std::size_t>(f.idx())];
     auto h = mesh.halfedge_handle(f);
     for (int k = 0; k < 3; ++k, h = mesh.next_halfedge_handle(h)) {
       const auto o = mesh.opposite_halfedge_handle(h);
@@ -238,10 +240,9 @@ CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolera
   CutResult result;
   result.cap_area = area_in_plane(split.points, cap, plane);
   // The mesh's own connectivity pairs most halfedges; only those near the section are searched.
-  pair_whole_faces(mesh, split, 1, split.above.size(), work.known_opposite);
-  result.above = detail::closed_components(split.points, split.above, work.components, work.known_opposite);
-  pair_whole_faces(mesh, split, -1, split.below.size(), work.known_opposite);
-  result.below = detail::closed_components(split.points, split.below, work.components, work.known_opposite);
+  pair_whole_faces(mesh, split, work.known_above, work.known_below);
+  result.above = detail::closed_components(split.points, split.above, work.components, work.known_above);
+  result.below = detail::closed_components(split.points, split.below, work.components, work.known_below);
   return result;
 }
 

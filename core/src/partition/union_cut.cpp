@@ -38,11 +38,6 @@ struct BitsHash {
   }
 };
 
-// Distance from p to the box (0 inside it).
-double box_distance(const Vec3& p, const BoundingBox& box) {
-  return (box.min - p).cwiseMax(p - box.max).cwiseMax(0.0).norm();
-}
-
 }  // namespace
 
 double surface_distance_squared(const Vec3& p, const Mesh& mesh) {
@@ -235,7 +230,7 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
     if (planes_on_side(c) == 0) continue;
     // A cell whose box lies farther than the nearest so far cannot be nearer or tie (the margin
     // covers rounding): its distance, a pass over every face, is not needed.
-    if (anchor_cell != n && (1.0 - 1e-9) * box_distance(anchor, bounding_box(*cells_[c].mesh)) > nearest) continue;
+    if (anchor_cell != n && (1.0 - 1e-9) * distance_to_box(anchor, bounding_box(*cells_[c].mesh)) > nearest) continue;
     const double d = distance_to_cell(anchor, *cells_[c].mesh);
     if (anchor_cell == n || d < nearest || (d == nearest && planes_on_side(c) > planes_on_side(anchor_cell))) {
       anchor_cell = c;
