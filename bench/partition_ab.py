@@ -1,0 +1,89 @@
+#!/usr/bin/python3
+"""Compares `splitprint partition` builds whose searches differ (other random sequences, other
+choices) on seeds of their own: docs/RESULTS.md's seeds 1-3 have seen every change kept so far, so
+a build that searches differently looks worse there by chance alone. For each model and seed, every
+build runs once at the same θcrit and budget; the table gives each build's parts and wall seconds
+summed over the seeds, and how many runs made fewer or more parts than the first build.
+
+usage: bench/partition_ab.py --cli OLD --cli NEW [--models fertility,helix,...] [--theta 150]
+                             [--cuts 1000] [--seeds 11,12,13] [--tolerance paper] [--threads 2]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.path.join(os.path.dirname(ROOT), "shared")
+MODELS = "fertility,hands,helix,homer,horse,knot,octopus,sculpture,tree"
+
+
+def run(cli, model, seed, a, out):
+    """Wall seconds and parts of one run (parts None when it found no partition)."""
+    cmd = [cli, "partition", model, "--theta", str(a.theta), "--size", "150", "--cuts", str(a.cuts),
+           "--seed", str(seed), "--threads", str(a.threads), "--tolerance", a.tolerance, "--out", out]
+    start = time.monotonic()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    seconds = time.monotonic() - start
+    if proc.returncode != 0:
+        return seconds, None
+    return seconds, len(json.load(open(os.path.join(out, "partition.json")))["parts"])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--cli", action="append", required=True, help="a splitprint binary (give two or more)")
+    ap.add_argument("--models", default=MODELS)
+    ap.add_argument("--theta", type=float, default=150)
+    ap.add_argument("--cuts", type=int, default=1000)
+    ap.add_argument("--seeds", default="11,12,13")
+    ap.add_argument("--tolerance", default="paper", choices=["strict", "paper"])
+    ap.add_argument("--threads", type=int, default=2)
+    a = ap.parse_args()
+    if len(a.cli) < 2:
+        ap.error("give --cli at least twice")
+    seeds = [int(s) for s in a.seeds.split(",")]
+    names = [os.path.basename(c) for c in a.cli]
+    print(f"θcrit {a.theta:g}°, {a.cuts} cuts, seeds {a.seeds}, {a.tolerance} tolerance, {a.threads} threads; "
+          "parts and wall seconds summed over the seeds")
+    print("| model | " + " | ".join(f"{n} parts | {n} s" for n in names) + " | " +
+          " | ".join(f"{n}: fewer / more" for n in names[1:]) + " |")
+    print("|---" * (1 + 3 * len(names) - 1) + "|")
+    totals = [[0, 0.0] for _ in names]
+    changes = [[0, 0] for _ in names[1:]]
+    with tempfile.TemporaryDirectory(prefix="partition-ab-") as tmp:
+        for model in a.models.split(","):
+            path = os.path.join(SHARED, "models", "paper", model + ".obj")
+            row = [[0, 0.0] for _ in names]
+            row_changes = [[0, 0] for _ in names[1:]]
+            for seed in seeds:
+                found = []
+                for i, cli in enumerate(a.cli):
+                    seconds, parts = run(cli, path, seed, a, os.path.join(tmp, f"{model}-{seed}-{i}"))
+                    if parts is None:
+                        print(f"{names[i]}: no partition of {model} with seed {seed}", file=sys.stderr)
+                        return 1
+                    found.append(parts)
+                    row[i][0] += parts
+                    row[i][1] += seconds
+                for j, parts in enumerate(found[1:]):
+                    row_changes[j][0] += parts < found[0]
+                    row_changes[j][1] += parts > found[0]
+            for i in range(len(names)):
+                totals[i][0] += row[i][0]
+                totals[i][1] += row[i][1]
+            for j in range(len(changes)):
+                changes[j][0] += row_changes[j][0]
+                changes[j][1] += row_changes[j][1]
+            print(f"| {model} | " + " | ".join(f"{p} | {s:.1f}" for p, s in row) + " | " +
+                  " | ".join(f"{f} / {m}" for f, m in row_changes) + " |", flush=True)
+    print("| all | " + " | ".join(f"{p} | {s:.1f}" for p, s in totals) + " | " +
+          " | ".join(f"{f} / {m}" for f, m in changes) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
