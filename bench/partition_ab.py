@@ -2,35 +2,22 @@
 """Compares `splitprint partition` builds whose searches differ (other random sequences, other
 choices) on seeds of their own: docs/RESULTS.md's seeds 1-3 have seen every change kept so far, so
 a build that searches differently looks worse there by chance alone. For each model and seed, every
-build runs once at the same θcrit and budget; the table gives each build's parts and wall seconds
-summed over the seeds, and how many runs made fewer or more parts than the first build.
+build runs once at the same θcrit and budget; the table gives each build's parts and seconds (as
+partition_speed.py counts them: wall time with two threads or more) summed over the seeds, and how
+many runs made fewer or more parts than the first build.
 
 usage: bench/partition_ab.py --cli OLD --cli NEW [--models fertility,helix,...] [--theta 150]
                              [--cuts 1000] [--seeds 11,12,13] [--tolerance paper] [--threads 2]
 """
 import argparse
-import json
 import os
-import subprocess
 import sys
 import tempfile
-import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SHARED = os.path.join(os.path.dirname(ROOT), "shared")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from partition_speed import SHARED, run  # noqa: E402  (one partition run, timed, and its parts)
+
 MODELS = "fertility,hands,helix,homer,horse,knot,octopus,sculpture,tree"
-
-
-def run(cli, model, seed, a, out):
-    """Wall seconds and parts of one run (parts None when it found no partition)."""
-    cmd = [cli, "partition", model, "--theta", str(a.theta), "--size", "150", "--cuts", str(a.cuts),
-           "--seed", str(seed), "--threads", str(a.threads), "--tolerance", a.tolerance, "--out", out]
-    start = time.monotonic()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    seconds = time.monotonic() - start
-    if proc.returncode != 0:
-        return seconds, None
-    return seconds, len(json.load(open(os.path.join(out, "partition.json")))["parts"])
 
 
 def main():
@@ -48,7 +35,7 @@ def main():
     seeds = [int(s) for s in a.seeds.split(",")]
     names = [os.path.basename(c) for c in a.cli]
     print(f"θcrit {a.theta:g}°, {a.cuts} cuts, seeds {a.seeds}, {a.tolerance} tolerance, {a.threads} threads; "
-          "parts and wall seconds summed over the seeds")
+          "parts and seconds summed over the seeds")
     print("| model | " + " | ".join(f"{n} parts | {n} s" for n in names) + " | " +
           " | ".join(f"{n}: fewer / more" for n in names[1:]) + " |")
     print("|---" * (1 + 3 * len(names) - 1) + "|")
@@ -62,10 +49,12 @@ def main():
             for seed in seeds:
                 found = []
                 for i, cli in enumerate(a.cli):
-                    seconds, parts = run(cli, path, seed, a, os.path.join(tmp, f"{model}-{seed}-{i}"))
-                    if parts is None:
+                    seconds, written = run(cli, path, argparse.Namespace(**{**vars(a), "seed": seed}),
+                                           os.path.join(tmp, f"{model}-{seed}-{i}"))
+                    if written is None:
                         print(f"{names[i]}: no partition of {model} with seed {seed}", file=sys.stderr)
                         return 1
+                    parts = len(written)
                     found.append(parts)
                     row[i][0] += parts
                     row[i][1] += seconds
