@@ -7,7 +7,6 @@
 #include <array>
 #include <cmath>
 #include <numbers>
-#include <queue>
 
 namespace splitprint::core::partition {
 
@@ -50,6 +49,58 @@ double clipped_six_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec
   for (int i = 1; i + 1 < n; ++i) six += kept[0].dot(kept[i].cross(kept[i + 1]));
   return six;
 }
+
+// The growth's priority queue: faces by key, ties by index, so its order is fixed. The heap's sift
+// picks a child without a branch: the comparisons along a sift are unpredictable, and the queue's
+// pops were a third of the growth with std::priority_queue's branching ones.
+class FaceQueue {
+ public:
+  struct Entry {
+    double key;
+    int face;
+  };
+
+  bool empty() const { return heap_.empty(); }
+  const Entry& top() const { return heap_.front(); }
+
+  void push(const Entry& e) {
+    heap_.push_back(e);
+    sift_up(heap_.size() - 1, e);
+  }
+
+  void pop() {
+    const Entry last = heap_.back();
+    heap_.pop_back();
+    const std::size_t n = heap_.size();
+    if (n == 0) return;
+    // Floyd's pop: the hole goes down to a leaf along the smaller children, then `last` rises.
+    std::size_t hole = 0;
+    for (std::size_t child = 1; child < n; child = 2 * hole + 1) {
+      const std::size_t right = child + 1;
+      child += static_cast<std::size_t>(right < n && before(heap_[right], heap_[child]));
+      heap_[hole] = heap_[child];
+      hole = child;
+    }
+    sift_up(hole, last);
+  }
+
+ private:
+  static bool before(const Entry& a, const Entry& b) {
+    return (a.key < b.key) | ((a.key == b.key) & (a.face < b.face));
+  }
+
+  void sift_up(std::size_t hole, const Entry& e) {
+    while (hole > 0) {
+      const std::size_t parent = (hole - 1) / 2;
+      if (!before(e, heap_[parent])) break;
+      heap_[hole] = heap_[parent];
+      hole = parent;
+    }
+    heap_[hole] = e;
+  }
+
+  std::vector<Entry> heap_;
+};
 
 }  // namespace
 
@@ -215,8 +266,14 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
   auto point = [&](int v) -> const Vec3& { return points[static_cast<std::size_t>(v)]; };
   auto height = [&](int v) { return d.dot(point(v)) - bed_height; };
 
+  // Per vertex: kExpanded once the faces around it are queued (a later face with this corner finds
+  // them all seen), kJudged once `unsupported` has judged it, kUnsupported its verdict. A vertex is
+  // the lowest corner of several faces, and its faces are around all of theirs.
+  enum : unsigned char { kExpanded = 1, kJudged = 2, kUnsupported = 4 };
+  std::vector<unsigned char> vertex_state(points.size(), 0);
+
   // Unsupported local minimum (SF): off the bed, no neighbour lower, and the surface there faces down.
-  auto unsupported = [&](int v) {
+  auto judge_unsupported = [&](int v) {
     const double h = height(v);
     if (h <= band) return false;
     Vec3 n = Vec3::Zero();
@@ -228,16 +285,16 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
     }
     return n.dot(d) < 0.0;
   };
-
-  struct Entry {
-    double key;
-    int face;
-    bool operator<(const Entry& o) const { return key != o.key ? key > o.key : face > o.face; }
+  auto unsupported = [&](int v) {
+    unsigned char& known = vertex_state[static_cast<std::size_t>(v)];
+    if (!(known & kJudged)) known |= judge_unsupported(v) ? kJudged | kUnsupported : kJudged;
+    return (known & kUnsupported) != 0;
   };
+
   const std::size_t nf = part.corners.size();
   // 0: not seen, 1: queued, 2: a seed (queued and never judged).
   std::vector<char> state(nf, 0);
-  std::priority_queue<Entry> queue;
+  FaceQueue queue;
   auto sweep_key = [&](int f) {
     const auto& c = part.corners[static_cast<std::size_t>(f)];
     return std::min({sweep.dot(point(c[0])), sweep.dot(point(c[1])), sweep.dot(point(c[2]))});
@@ -259,7 +316,7 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
   };
   double violation = 0.0;  // weighted violation area so far (the paper's tolerance)
   while (!queue.empty()) {
-    const Entry top = queue.top();
+    const FaceQueue::Entry top = queue.top();
     const auto& c = part.corners[static_cast<std::size_t>(top.face)];
     if (state[static_cast<std::size_t>(top.face)] != 2) {
       const double h[3] = {height(c[0]), height(c[1]), height(c[2])};
@@ -289,6 +346,9 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
     queue.pop();
     if (measure) visited.push_back(top.face);
     for (int v : c) {
+      unsigned char& known = vertex_state[static_cast<std::size_t>(v)];
+      if (known & kExpanded) continue;
+      known |= kExpanded;
       for (int g : part.faces_around(v)) {
         if (state[static_cast<std::size_t>(g)] == 0) {
           state[static_cast<std::size_t>(g)] = 1;
