@@ -122,9 +122,9 @@ void unite_sub_parts(const Mesh& part, CutProposal& largest, const std::vector<P
     const bool apart = std::all_of(taken.begin(), taken.end(),
                                    [&](const Plane& t) { return plane.normal.dot(t.normal) < cos_min; });
     if (!apart || !may_add(part, plane, taken, margin)) continue;
-    if (!complex) complex = CellComplex::borrowing(part).cut(largest.plane);
+    if (!complex) complex = CellComplex::borrowing(part).cut(largest.plane, ctx.pool);
     if (!complex) return;
-    std::optional<CellComplex> next = complex->cut(plane);
+    std::optional<CellComplex> next = complex->cut(plane, ctx.pool);
     if (!next) continue;
     const auto united = next->unite(largest.extracted_side, largest.anchor, length_scale, /*with_rest=*/false);
     if (!united || !prints_from(united->extracted, *largest.build_direction, ctx)) continue;

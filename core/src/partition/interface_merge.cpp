@@ -243,7 +243,7 @@ std::optional<LeafCells> LeafCells::of(std::span<const NodePtr> leaves, const No
   }
   std::optional<CellComplex> complex = CellComplex(piece.mesh);
   for (const Plane& plane : planes) {
-    complex = complex->cut(plane);
+    complex = complex->cut(plane, settings.ctx.pool);
     if (!complex) return std::nullopt;  // a degenerate section
   }
   const double size = bounding_box(piece.mesh).diagonal();

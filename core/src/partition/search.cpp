@@ -95,7 +95,8 @@ ProposalPieces union_pieces(const Mesh& mesh, const CutProposal& proposal, const
   std::vector<Plane> planes{proposal.plane};
   planes.insert(planes.end(), proposal.union_with.begin(), proposal.union_with.end());
   std::optional<UnionCut> cut =
-      union_cut(mesh, planes, proposal.extracted_side, proposal.anchor, needle_length_scale(settings.ctx));
+      union_cut(mesh, planes, proposal.extracted_side, proposal.anchor, needle_length_scale(settings.ctx),
+                settings.ctx.pool);
   if (!cut || cut->rest.empty()) return {};
   pieces.own.push_back(std::move(cut->extracted));
   pieces.more_own = std::move(cut->rest);

@@ -2,6 +2,7 @@
 
 #include "closed_components.hpp"
 #include "procedures.hpp"
+#include "task_pool.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/plane_cut.hpp>
@@ -179,42 +180,57 @@ CellComplex CellComplex::borrowing(const Mesh& part) {
   return complex;
 }
 
-std::optional<CellComplex> CellComplex::cut(const Plane& plane) const {
+std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool) const {
   CellComplex next;
   next.on_plane_ = on_plane_;
   next.planes_ = planes_;
   next.planes_.push_back(plane);
-  try {
-    for (const Cell& cell : cells_) {
-      // A plane clear of the cell's box leaves it whole (plane_cut would copy it).
-      const BoundingBox box = bounding_box(*cell.mesh);
-      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-      for (int corner = 0; corner < 8; ++corner) {
-        const Vec3 p((corner & 1 ? box.max : box.min).x(), (corner & 2 ? box.max : box.min).y(),
-                     (corner & 4 ? box.max : box.min).z());
-        lo = std::min(lo, plane.signed_distance(p));
-        hi = std::max(hi, plane.signed_distance(p));
-      }
-      if (lo > 0.0 || hi < 0.0) {
-        Cell whole = cell;
-        whole.sides.push_back(lo > 0.0 ? 1 : -1);
-        next.cells_.push_back(std::move(whole));
-        continue;
-      }
-      CutResult result = plane_cut(*cell.mesh, plane, on_plane_);
-      for (auto [pieces, s] : {std::pair{&result.above, 1}, std::pair{&result.below, -1}}) {
-        // The cells point into their side's vector, which they keep alive: moving a vector moves
-        // no mesh, where moving an OpenMesh mesh copies it.
-        const auto side = std::make_shared<const std::vector<Mesh>>(std::move(*pieces));
-        for (const Mesh& piece : *side) {
-          Cell split{std::shared_ptr<const Mesh>(side, &piece), cell.sides};
-          split.sides.push_back(static_cast<signed char>(s));
-          next.cells_.push_back(std::move(split));
-        }
-      }
+  // Per cell: the side a plane clear of its box leaves it on whole (plane_cut would copy it), or 0.
+  std::vector<signed char> whole_side(cells_.size(), 0);
+  std::vector<std::size_t> crossed;
+  for (std::size_t c = 0; c < cells_.size(); ++c) {
+    const BoundingBox box = bounding_box(*cells_[c].mesh);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 p((corner & 1 ? box.max : box.min).x(), (corner & 2 ? box.max : box.min).y(),
+                   (corner & 4 ? box.max : box.min).z());
+      lo = std::min(lo, plane.signed_distance(p));
+      hi = std::max(hi, plane.signed_distance(p));
     }
+    if (lo > 0.0 || hi < 0.0) {
+      whole_side[c] = lo > 0.0 ? 1 : -1;
+    } else {
+      crossed.push_back(c);
+    }
+  }
+  // The cells the plane crosses are cut side by side: each cut is independent of the others.
+  std::vector<CutResult> results(crossed.size());
+  try {
+    for_each_index(pool, crossed.size(),
+                   [&](std::size_t i) { results[i] = plane_cut(*cells_[crossed[i]].mesh, plane, on_plane_); });
   } catch (const InvalidMesh&) {
     return std::nullopt;
+  }
+  std::size_t next_crossed = 0;
+  for (std::size_t c = 0; c < cells_.size(); ++c) {
+    const Cell& cell = cells_[c];
+    if (whole_side[c] != 0) {
+      Cell whole = cell;
+      whole.sides.push_back(whole_side[c]);
+      next.cells_.push_back(std::move(whole));
+      continue;
+    }
+    CutResult& result = results[next_crossed++];
+    for (auto [pieces, s] : {std::pair{&result.above, 1}, std::pair{&result.below, -1}}) {
+      // The cells point into their side's vector, which they keep alive: moving a vector moves
+      // no mesh, where moving an OpenMesh mesh copies it.
+      const auto side = std::make_shared<const std::vector<Mesh>>(std::move(*pieces));
+      for (const Mesh& piece : *side) {
+        Cell split{std::shared_ptr<const Mesh>(side, &piece), cell.sides};
+        split.sides.push_back(static_cast<signed char>(s));
+        next.cells_.push_back(std::move(split));
+      }
+    }
   }
   return next;
 }
@@ -277,10 +293,10 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
 }
 
 std::optional<UnionCut> union_cut(const Mesh& part, std::span<const Plane> planes, int side, const Vec3& anchor,
-                                  double length_scale) {
+                                  double length_scale, TaskPool* pool) {
   std::optional<CellComplex> complex = CellComplex::borrowing(part);
   for (const Plane& plane : planes) {
-    complex = complex->cut(plane);
+    complex = complex->cut(plane, pool);
     if (!complex) return std::nullopt;
   }
   return complex->unite(side, anchor, length_scale, /*with_rest=*/true);

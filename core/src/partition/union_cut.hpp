@@ -14,6 +14,8 @@
 
 namespace splitprint::core::partition {
 
+class TaskPool;
+
 struct UnionCut {
   Mesh extracted;          // the union of the sub-parts
   std::vector<Mesh> rest;  // what remains, one mesh per connected piece
@@ -27,8 +29,9 @@ class CellComplex {
   // The same with the part itself, not a copy, as its first cell: for a complex (and what it is
   // cut into) that does not outlive the part.
   static CellComplex borrowing(const Mesh& part);
-  // This complex cut by one more plane; nullopt when a cut fails.
-  std::optional<CellComplex> cut(const Plane& plane) const;
+  // This complex cut by one more plane; nullopt when a cut fails. The cells it crosses are cut on
+  // `pool` (when given) side by side.
+  std::optional<CellComplex> cut(const Plane& plane, TaskPool* pool = nullptr) const;
   // union_cut over the planes cut so far; `rest` is left empty unless `with_rest`.
   std::optional<UnionCut> unite(int side, const Vec3& anchor, double length_scale, bool with_rest) const;
 
@@ -83,6 +86,6 @@ double distance_to_cell(const Vec3& p, const Mesh& mesh);
 // neighbour beside it), or a needle triangle (has_needle_at, relative to `length_scale`) is left
 // where planes cross the surface close together.
 std::optional<UnionCut> union_cut(const Mesh& part, std::span<const Plane> planes, int side, const Vec3& anchor,
-                                  double length_scale);
+                                  double length_scale, TaskPool* pool = nullptr);
 
 }  // namespace splitprint::core::partition
