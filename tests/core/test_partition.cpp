@@ -2,6 +2,7 @@
 
 #include "../../core/src/partition/procedures.hpp"
 #include "../../core/src/partition/search.hpp"
+#include "../../core/src/partition/task_pool.hpp"
 #include "../../core/src/partition/union_cut.hpp"
 #include "../../core/src/resting_regions.hpp"
 #include "paths.hpp"
@@ -268,6 +269,32 @@ TEST(UnionCut, EachSubPartIsTheComponentHoldingTheAnchor) {
   // Above the planes instead (side +1), from the bridge's top right corner: the bridge and legs
   // right of x = 5 and everything above z = 5; the rest is the left foot's outer lower quarter.
   expect_union(union_cut(arch, planes, +1, {30, 5, 20}, 30.0), 5000.0 - 250.0, {250.0});
+}
+
+TEST(UnionCut, CellsCutSideBySideGiveTheSameUnion) {
+  // Three planes through a shared model: the later ones cross several cells, which a pool with a
+  // free core cuts side by side. The union and the rest are the same meshes, point for point.
+  const Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  const BoundingBox box = bounding_box(model);
+  const Vec3 centre = 0.5 * (box.min + box.max);
+  const std::vector<Plane> planes{Plane::through_point(Vec3(0, 0, 1), centre),
+                                  Plane::through_point(Vec3(1, 0.2, 0).normalized(), centre),
+                                  Plane::through_point(Vec3(0.1, 1, 0.3).normalized(), centre)};
+  const double length = box.diagonal();
+  const auto alone = union_cut(model, planes, -1, box.min, length);
+  TaskPool pool(2);
+  const TaskPool::Searching one(&pool);  // one search of two: the worker helps
+  const auto side_by_side = union_cut(model, planes, -1, box.min, length, &pool);
+  ASSERT_TRUE(alone.has_value());
+  ASSERT_TRUE(side_by_side.has_value());
+  auto same = [](const Mesh& a, const Mesh& b) {
+    ASSERT_EQ(a.n_vertices(), b.n_vertices());
+    ASSERT_EQ(a.n_faces(), b.n_faces());
+    for (auto v : a.vertices()) EXPECT_EQ(a.point(v), b.point(Mesh::VertexHandle(v.idx())));
+  };
+  same(alone->extracted, side_by_side->extracted);
+  ASSERT_EQ(alone->rest.size(), side_by_side->rest.size());
+  for (std::size_t i = 0; i < alone->rest.size(); ++i) same(alone->rest[i], side_by_side->rest[i]);
 }
 
 TEST(UnionCut, NothingWhenNoSubPartIsLeft) {
