@@ -204,14 +204,14 @@ std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool) 
     }
   }
   // The cells the plane crosses are cut side by side: each cut is independent of the others.
-  std::vector<CutResult> results(crossed.size());
+  std::vector<CutResult> results(cells_.size());  // per cell, filled for the crossed ones
   try {
-    for_each_index(pool, crossed.size(),
-                   [&](std::size_t i) { results[i] = plane_cut(*cells_[crossed[i]].mesh, plane, on_plane_); });
+    for_each_index(pool, crossed.size(), [&](std::size_t i) {
+      results[crossed[i]] = plane_cut(*cells_[crossed[i]].mesh, plane, on_plane_);
+    });
   } catch (const InvalidMesh&) {
     return std::nullopt;
   }
-  std::size_t next_crossed = 0;
   for (std::size_t c = 0; c < cells_.size(); ++c) {
     const Cell& cell = cells_[c];
     if (whole_side[c] != 0) {
@@ -220,7 +220,7 @@ std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool) 
       next.cells_.push_back(std::move(whole));
       continue;
     }
-    CutResult& result = results[next_crossed++];
+    CutResult& result = results[c];
     for (auto [pieces, s] : {std::pair{&result.above, 1}, std::pair{&result.below, -1}}) {
       // The cells point into their side's vector, which they keep alive: moving a vector moves
       // no mesh, where moving an OpenMesh mesh copies it.
