@@ -1,7 +1,9 @@
-// The voxel procedures of the partitioner (§4.2, §4.3) on the paper's shared models scaled to 150 mm:
+// The procedures of the partitioner (§4.1-§4.3) on the paper's shared models scaled to 150 mm:
 // voxelisation at 100 voxels along the longest side, tip detection (voxelisation included), one tip
-// extraction (Algorithm 2: 30 cap samples + 5×5 refinements) and T-junction detection (voxelisation
-// included). The paper reports 3-7 s for its voxelisation and tip detection per model.
+// extraction (Algorithm 2: 30 cap samples + 5×5 refinements), T-junction detection (voxelisation
+// included), and one base extraction (Algorithm 1 with the union of its sub-parts) from the cap of
+// a cut, the bases the search meets most on curved models. The paper reports 3-7 s for its
+// voxelisation and tip detection per model.
 // Run: build-*/bench/bench_partition_procedures [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
 
@@ -10,9 +12,11 @@
 #include "partition/voxel_grid.hpp"
 
 #include <splitprint/core/mesh.hpp>
+#include <splitprint/core/plane_cut.hpp>
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <string>
 
 namespace {
@@ -82,6 +86,36 @@ void BM_DetectTJunctions(benchmark::State& state, const std::string& relative) {
   state.counters["junctions"] = static_cast<double>(junctions);
 }
 
+// The larger piece above a horizontal cut at 40 % of the model's height, and its largest usable
+// base (the cut's cap).
+void BM_ExtractBase(benchmark::State& state, const std::string& relative) {
+  const Mesh& mesh = model(relative);
+  const auto box = splitprint::core::bounding_box(mesh);
+  const double height = box.min.z() + 0.4 * box.extent().z();
+  auto cut = splitprint::core::plane_cut(mesh, splitprint::core::Plane{splitprint::core::Vec3::UnitZ(), height});
+  if (cut.above.empty()) {
+    state.SkipWithError("the cut left nothing above");
+    return;
+  }
+  const Mesh& piece = *std::max_element(cut.above.begin(), cut.above.end(), [](const Mesh& a, const Mesh& b) {
+    return a.n_faces() < b.n_faces();
+  });
+  const auto bases = partition::usable_bases(piece, context());
+  if (bases.empty()) {
+    state.SkipWithError("no usable base");
+    return;
+  }
+  const auto& base = *std::max_element(bases.begin(), bases.end(), [](const auto& a, const auto& b) { return a.area < b.area; });
+  std::size_t union_planes = 0;
+  for (auto _ : state) {
+    const auto proposal = partition::extract_base(piece, base, context());
+    union_planes = proposal ? proposal->union_with.size() : 0;
+    benchmark::DoNotOptimize(union_planes);
+  }
+  label(state, piece);
+  state.counters["union_planes"] = static_cast<double>(union_planes);
+}
+
 void register_all() {
   for (const char* name : {"fertility", "hands", "helix", "homer", "horse", "knot", "octopus", "sculpture", "tree"}) {
     const std::string relative = std::string("paper/") + name + ".obj";
@@ -92,6 +126,8 @@ void register_all() {
     benchmark::RegisterBenchmark(("extract_tip/" + std::string(name)).c_str(), BM_ExtractTip, relative)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("detect_t_junctions/" + std::string(name)).c_str(), BM_DetectTJunctions, relative)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("extract_base/" + std::string(name)).c_str(), BM_ExtractBase, relative)
         ->Unit(benchmark::kMillisecond);
   }
 }

@@ -64,7 +64,7 @@ double distance_to_cell(const Vec3& p, const Mesh& mesh) {
   return solid_angle > 2.0 * std::numbers::pi ? 0.0 : std::sqrt(surface_distance_squared(p, mesh));
 }
 
-WeldedCells::WeldedCells(const CellComplex& complex) {
+WeldedCells::WeldedCells(const CellComplex& complex, const std::vector<char>* only) {
   const auto& cells = complex.cells();
   // Cells share only points and triangles of the caps, which lie in the planes: plane_cut puts both
   // copies of a cap's vertex in its plane or leaves the part's own vertex there within its on-plane
@@ -81,6 +81,7 @@ WeldedCells::WeldedCells(const CellComplex& complex) {
   triangles_.resize(cells.size());
   twin_cell_.resize(cells.size());
   for (std::size_t c = 0; c < cells.size(); ++c) {
+    if (only != nullptr && !(*only)[c]) continue;
     const Mesh& mesh = *cells[c].mesh;
     std::vector<int> id(mesh.n_vertices());
     for (auto v : mesh.vertices()) {
@@ -240,22 +241,37 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   // most planes where cells touch it alike (an anchor on a face the cells share).
   const std::size_t n = cells_.size();
   auto planes_on_side = [&](std::size_t c) { return std::count(cells_[c].sides.begin(), cells_[c].sides.end(), side); };
+  // The cells are measured nearest box first: once the cell holding the anchor is found, a cell
+  // whose box lies farther cannot be nearer or tie (the margin covers rounding), and its distance,
+  // a pass over every face, is not needed. The choice is the same in any order: least distance,
+  // then most planes on the side, then the lowest index.
+  std::vector<std::pair<double, std::size_t>> by_box;
+  for (std::size_t c = 0; c < n; ++c) {
+    if (planes_on_side(c) > 0) by_box.emplace_back(distance_to_box(anchor, bounding_box(*cells_[c].mesh)), c);
+  }
+  std::sort(by_box.begin(), by_box.end());
   std::size_t anchor_cell = n;
   double nearest = std::numeric_limits<double>::infinity();
-  for (std::size_t c = 0; c < n; ++c) {
-    if (planes_on_side(c) == 0) continue;
-    // A cell whose box lies farther than the nearest so far cannot be nearer or tie (the margin
-    // covers rounding): its distance, a pass over every face, is not needed.
-    if (anchor_cell != n && (1.0 - 1e-9) * distance_to_box(anchor, bounding_box(*cells_[c].mesh)) > nearest) continue;
+  for (const auto& [box_distance, c] : by_box) {
+    if (anchor_cell != n && (1.0 - 1e-9) * box_distance > nearest) break;
     const double d = distance_to_cell(anchor, *cells_[c].mesh);
-    if (anchor_cell == n || d < nearest || (d == nearest && planes_on_side(c) > planes_on_side(anchor_cell))) {
+    const bool better = d < nearest || (d == nearest && (planes_on_side(c) > planes_on_side(anchor_cell) ||
+                                                         (planes_on_side(c) == planes_on_side(anchor_cell) && c < anchor_cell)));
+    if (anchor_cell == n || better) {
       anchor_cell = c;
       nearest = d;
     }
   }
   if (anchor_cell == n) return std::nullopt;
 
-  const WeldedCells welded(*this);
+  // Without the rest, only cells on the sub-parts' side of some plane can be in the union: the
+  // others (the rest above every plane, most of the part) need no welding.
+  std::vector<char> candidate;
+  if (!with_rest) {
+    candidate.resize(n);
+    for (std::size_t c = 0; c < n; ++c) candidate[c] = planes_on_side(c) > 0;
+  }
+  const WeldedCells welded(*this, with_rest ? nullptr : &candidate);
   // Each sub-part: the cells on the plane's side reached from the anchor's cell through shared caps.
   std::vector<char> extracted(n, 0);
   for (std::size_t i = 0; i < planes_.size(); ++i) {

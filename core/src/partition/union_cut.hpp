@@ -55,7 +55,8 @@ class CellComplex {
 // A complex's cells over one welded point list (exact coordinates), with the caps they share.
 class WeldedCells {
  public:
-  explicit WeldedCells(const CellComplex& complex);
+  // `only`, when given, names the cells to weld (the others hold no triangles and neighbour none).
+  explicit WeldedCells(const CellComplex& complex, const std::vector<char>* only = nullptr);
   // The cells sharing a cap with cell c.
   const std::vector<int>& neighbours(std::size_t c) const { return neighbours_[c]; }
   // The triangles of the cells with in_group[c] == group, less the caps two of them share, as
