@@ -154,10 +154,6 @@ void build_component(const std::vector<Vec3>& points, const Triangles& triangles
       mesh.set_face_handle(heh, fh);
       mesh.set_next_halfedge_handle(heh, Mesh::HalfedgeHandle(om_halfedge[next_halfedge(3 * t + k)]));
     }
-    const auto& tri = triangles[t];
-    const Vec3 n = (points[tri[1]] - points[tri[0]]).cross(points[tri[2]] - points[tri[0]]);
-    const double length = n.norm();
-    mesh.set_normal(fh, length > 0.0 ? Vec3(n / length) : Vec3::Zero());
   }
   for (std::size_t v = 0; v < fan_start.size(); ++v) {
     mesh.set_halfedge_handle(Mesh::VertexHandle(static_cast<int>(v)),

@@ -25,7 +25,6 @@ Mesh mesh_from_soup(const TriangleSoup& soup) {
                         " makes the mesh non-manifold (complex edge or vertex) or repeats a triangle");
     }
   }
-  mesh.update_face_normals();
   return mesh;
 }
 
@@ -104,7 +103,6 @@ Vec3 face_unit_normal(const Mesh& mesh, Mesh::FaceHandle f) {
 
 void transform(Mesh& mesh, const Eigen::Matrix3d& rotation, const Vec3& translation) {
   for (auto v : mesh.vertices()) mesh.set_point(v, rotation * mesh.point(v) + translation);
-  mesh.update_face_normals();
 }
 
 void scale_uniform(Mesh& mesh, double factor) {

@@ -21,7 +21,9 @@ struct MeshTraits : OpenMesh::DefaultTraits {
   using Point = Vec3;
   using Normal = Vec3;
   VertexAttributes(OpenMesh::Attributes::Status);
-  FaceAttributes(OpenMesh::Attributes::Status | OpenMesh::Attributes::Normal);
+  // No stored face normals: every reader computes them from the points (face_unit_normal), so a
+  // stored copy would only cost its computation and 24 bytes per face in every mesh built or copied.
+  FaceAttributes(OpenMesh::Attributes::Status);
   EdgeAttributes(OpenMesh::Attributes::Status);
   HalfedgeAttributes(OpenMesh::Attributes::Status | OpenMesh::Attributes::PrevHalfedge);
 };
@@ -55,7 +57,7 @@ double face_area(const Mesh& mesh, Mesh::FaceHandle f);
 // Unit normal from the vertex positions (not the cached normal property).
 Vec3 face_unit_normal(const Mesh& mesh, Mesh::FaceHandle f);
 
-// Applies x -> R x + t to every vertex and refreshes face normals.
+// Applies x -> R x + t to every vertex.
 void transform(Mesh& mesh, const Eigen::Matrix3d& rotation, const Vec3& translation);
 void scale_uniform(Mesh& mesh, double factor);
 
