@@ -54,7 +54,7 @@ BoundingBox bounding_box(const Mesh& mesh);
 double signed_volume(const Mesh& mesh);
 double surface_area(const Mesh& mesh);
 double face_area(const Mesh& mesh, Mesh::FaceHandle f);
-// Unit normal from the vertex positions (not the cached normal property).
+// Unit normal from the vertex positions (meshes store none).
 Vec3 face_unit_normal(const Mesh& mesh, Mesh::FaceHandle f);
 
 // Applies x -> R x + t to every vertex.
