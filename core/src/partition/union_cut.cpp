@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <tuple>
 #include <unordered_map>
 
 namespace splitprint::core::partition {
@@ -240,14 +241,15 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   // The anchor's cell: the one holding it, or else the nearest to it; on the sub-parts' side of the
   // most planes where cells touch it alike (an anchor on a face the cells share).
   const std::size_t n = cells_.size();
-  auto planes_on_side = [&](std::size_t c) { return std::count(cells_[c].sides.begin(), cells_[c].sides.end(), side); };
+  std::vector<std::ptrdiff_t> on_side(n);  // per cell: the planes it lies on `side` of
+  for (std::size_t c = 0; c < n; ++c) on_side[c] = std::count(cells_[c].sides.begin(), cells_[c].sides.end(), side);
   // The cells are measured nearest box first: once the cell holding the anchor is found, a cell
   // whose box lies farther cannot be nearer or tie (the margin covers rounding), and its distance,
   // a pass over every face, is not needed. The choice is the same in any order: least distance,
   // then most planes on the side, then the lowest index.
   std::vector<std::pair<double, std::size_t>> by_box;
   for (std::size_t c = 0; c < n; ++c) {
-    if (planes_on_side(c) > 0) by_box.emplace_back(distance_to_box(anchor, bounding_box(*cells_[c].mesh)), c);
+    if (on_side[c] > 0) by_box.emplace_back(distance_to_box(anchor, bounding_box(*cells_[c].mesh)), c);
   }
   std::sort(by_box.begin(), by_box.end());
   std::size_t anchor_cell = n;
@@ -255,9 +257,8 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   for (const auto& [box_distance, c] : by_box) {
     if (anchor_cell != n && (1.0 - 1e-9) * box_distance > nearest) break;
     const double d = distance_to_cell(anchor, *cells_[c].mesh);
-    const bool better = d < nearest || (d == nearest && (planes_on_side(c) > planes_on_side(anchor_cell) ||
-                                                         (planes_on_side(c) == planes_on_side(anchor_cell) && c < anchor_cell)));
-    if (anchor_cell == n || better) {
+    if (anchor_cell == n ||
+        std::tuple(d, -on_side[c], c) < std::tuple(nearest, -on_side[anchor_cell], anchor_cell)) {
       anchor_cell = c;
       nearest = d;
     }
@@ -269,7 +270,7 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   std::vector<char> candidate;
   if (!with_rest) {
     candidate.resize(n);
-    for (std::size_t c = 0; c < n; ++c) candidate[c] = planes_on_side(c) > 0;
+    for (std::size_t c = 0; c < n; ++c) candidate[c] = on_side[c] > 0;
   }
   const WeldedCells welded(*this, with_rest ? nullptr : &candidate);
   // Each sub-part: the cells on the plane's side reached from the anchor's cell through shared caps.
