@@ -2,12 +2,15 @@
 // small constructed solids whose right answer is known.
 
 #include "../../core/src/partition/procedures.hpp"
+#include "../../core/src/partition/task_pool.hpp"
 #include "../../core/src/partition/voxel_grid.hpp"
+#include "paths.hpp"
 #include "shapes.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/plane_cut.hpp>
 #include <splitprint/core/printability.hpp>
+#include <splitprint/core/validate.hpp>
 
 #include <gtest/gtest.h>
 
@@ -288,6 +291,24 @@ TEST(TJunctions, ThinStemUnderAWideBar) {
     EXPECT_LT(j.narrow_centre.z(), 50.0);
     EXPECT_GT(j.narrow_centre.z(), 50.0 - 20 * 1.5);  // within the largest shell radius (20 voxels)
     EXPECT_GT(j.wide_centre.z(), 50.0);
+  }
+}
+
+TEST(TJunctions, PlanesWalkedSideBySideFindTheSameJunctions) {
+  // The octopus's legs meet its body in many junctions. With a free core the sample planes are
+  // walked on two threads; the junctions are the same, in the same order.
+  const Mesh octopus = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  ProcedureContext ctx = context(150, bounding_box(octopus).extent().maxCoeff());
+  const std::vector<TJunction> alone = detect_t_junctions(octopus, ctx);
+  TaskPool pool(2);
+  const TaskPool::Searching one(&pool);  // one search of two: the worker helps
+  ctx.pool = &pool;
+  const std::vector<TJunction> side_by_side = detect_t_junctions(octopus, ctx);
+  ASSERT_GE(alone.size(), 3u);
+  ASSERT_EQ(alone.size(), side_by_side.size());
+  for (std::size_t i = 0; i < alone.size(); ++i) {
+    EXPECT_EQ(alone[i].narrow_centre, side_by_side[i].narrow_centre);
+    EXPECT_EQ(alone[i].wide_centre, side_by_side[i].wide_centre);
   }
 }
 

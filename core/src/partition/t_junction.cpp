@@ -2,6 +2,7 @@
 // the narrow branch, base extraction on the wide side from the new cut face, the initial cut undone.
 
 #include "partition/procedures.hpp"
+#include "partition/task_pool.hpp"
 #include "partition/voxel_grid.hpp"
 
 #include <splitprint/core/errors.hpp>
@@ -10,6 +11,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <mutex>
 
 namespace splitprint::core::partition {
 
@@ -90,23 +93,60 @@ std::optional<std::pair<PlanarRegion, double>> cap_region_near(const Mesh& piece
   return best;
 }
 
-}  // namespace
+// Shell walks lent to the sample planes searched side by side: one per thread at work, each made
+// when first asked for (a walk holds a stamp per voxel of the grid).
+class ShellWalks {
+ public:
+  explicit ShellWalks(const VoxelGrid& grid) : grid_(grid) {}
 
-std::vector<TJunction> detect_t_junctions(const Mesh& part, const ProcedureContext& /*ctx*/) {
-  const VoxelGrid grid = voxelise(part, kResolution);
-  ShellWalk walk(grid);
-  std::vector<Detection> detections;
-  const VoxelCoord& n = grid.dims();
-  // Sample on the lattice offset by half a stride, so that thin shapes are not missed by the origin.
-  for (int z = kSampleStride / 2; z < n[2]; z += kSampleStride) {
-    for (int y = kSampleStride / 2; y < n[1]; y += kSampleStride) {
-      for (int x = kSampleStride / 2; x < n[0]; x += kSampleStride) {
-        const VoxelCoord c{x, y, z};
-        if (!grid.inside(c)) continue;
-        if (auto d = junction_at(walk, grid, c)) detections.push_back(*d);
+  std::unique_ptr<ShellWalk> take() {
+    {
+      const std::lock_guard lock(mutex_);
+      if (!free_.empty()) {
+        std::unique_ptr<ShellWalk> walk = std::move(free_.back());
+        free_.pop_back();
+        return walk;
       }
     }
+    return std::make_unique<ShellWalk>(grid_);
   }
+
+  void give_back(std::unique_ptr<ShellWalk> walk) {
+    const std::lock_guard lock(mutex_);
+    free_.push_back(std::move(walk));
+  }
+
+ private:
+  const VoxelGrid& grid_;
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<ShellWalk>> free_;
+};
+
+}  // namespace
+
+std::vector<TJunction> detect_t_junctions(const Mesh& part, const ProcedureContext& ctx) {
+  const VoxelGrid grid = voxelise(part, kResolution);
+  const VoxelCoord& n = grid.dims();
+  // Sample on the lattice offset by half a stride, so that thin shapes are not missed by the origin.
+  // The planes of samples are independent of each other; their detections join in plane order.
+  const int first = kSampleStride / 2;
+  const auto planes = static_cast<std::size_t>(n[2] > first ? (n[2] - first + kSampleStride - 1) / kSampleStride : 0);
+  std::vector<std::vector<Detection>> found(planes);
+  ShellWalks walks(grid);
+  for_each_index(ctx.pool, planes, [&](std::size_t plane) {
+    const int z = first + static_cast<int>(plane) * kSampleStride;
+    std::unique_ptr<ShellWalk> walk = walks.take();
+    for (int y = first; y < n[1]; y += kSampleStride) {
+      for (int x = first; x < n[0]; x += kSampleStride) {
+        const VoxelCoord c{x, y, z};
+        if (!grid.inside(c)) continue;
+        if (auto d = junction_at(*walk, grid, c)) found[plane].push_back(*d);
+      }
+    }
+    walks.give_back(std::move(walk));
+  });
+  std::vector<Detection> detections;
+  for (const std::vector<Detection>& in_plane : found) detections.insert(detections.end(), in_plane.begin(), in_plane.end());
   // Keep the clearest detection among those naming the same narrow branch.
   std::stable_sort(detections.begin(), detections.end(),
                    [](const Detection& a, const Detection& b) { return a.ratio > b.ratio; });
