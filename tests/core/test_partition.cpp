@@ -304,6 +304,44 @@ TEST(UnionCut, NothingWhenNoSubPartIsLeft) {
   EXPECT_FALSE(union_cut(block, planes, -1, {5, 5, 0}, 30.0).has_value());
 }
 
+TEST(UnionCut, SoupsHaveTheNeedlesTheirGluedMeshesHave) {
+  // Base extraction tests a union's triangles for needles before gluing them. A plane passing just
+  // beyond the snapping distance of a vertex leaves needles; the soup's test must find them where
+  // the glued meshes' test does, and only there.
+  Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  scale_uniform(model, 150.0 / bounding_box(model).extent().maxCoeff());
+  const BoundingBox box = bounding_box(model);
+  const double snap = 1e-6 * box.diagonal();
+  const Plane first = Plane::through_point(Vec3::UnitZ(), 0.5 * (box.min + box.max));
+  const Vec3 n = Vec3(0.3, 0.5, 0.8).normalized();
+  int needles = 0, compared = 0;
+  for (int v = 0; v < static_cast<int>(model.n_vertices()); v += 97) {
+    const Vec3 p = model.point(Mesh::VertexHandle(v));
+    for (double beyond : {2.0 * snap, 50.0 * snap}) {
+      const std::optional<CellComplex> complex = CellComplex(model).cut(first)->cut(Plane::through_point(n, p - beyond * n));
+      if (!complex) continue;
+      const WeldedCells welded(*complex);
+      std::vector<char> below(complex->cells().size());
+      for (std::size_t c = 0; c < below.size(); ++c) below[c] = complex->cells()[c].sides[0] < 0;
+      const auto soup = welded.soup(below, 1);
+      std::vector<Mesh> glued;
+      try {
+        glued = welded.glue(soup);
+      } catch (const InvalidMesh&) {
+        continue;
+      }
+      for (const Plane& plane : complex->planes()) {
+        const bool in_soup = welded.has_needle_at(soup, plane, 150.0);
+        EXPECT_EQ(in_soup, has_needle_at(glued, plane, 150.0));
+        needles += in_soup;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(needles, 0);
+  EXPECT_GT(compared - needles, 0);
+}
+
 // Every part of a result: closed (volume positive), in print pose (on z = 0, build direction +z),
 // printable there, fitting the bed, and the volumes adding up to the input's.
 void expect_valid_partition(const Mesh& input, const PartitionResult& result, double theta, const BuildVolume& bed,

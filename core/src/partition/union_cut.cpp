@@ -135,7 +135,7 @@ WeldedCells::WeldedCells(const CellComplex& complex, const std::vector<char>* on
   }
 }
 
-std::vector<Mesh> WeldedCells::glue(const std::vector<char>& in_group, char group) const {
+std::vector<Triangle> WeldedCells::soup(const std::vector<char>& in_group, char group) const {
   std::vector<Triangle> soup;
   for (std::size_t c = 0; c < triangles_.size(); ++c) {
     if (in_group[c] != group) continue;
@@ -144,28 +144,55 @@ std::vector<Mesh> WeldedCells::glue(const std::vector<char>& in_group, char grou
       if (twin < 0 || in_group[static_cast<std::size_t>(twin)] != group) soup.push_back(triangles_[c][t]);
     }
   }
+  return soup;
+}
+
+std::vector<Mesh> WeldedCells::glue(const std::vector<Triangle>& soup) const {
   thread_local detail::ComponentScratch scratch;
   return detail::closed_components(points_, soup, scratch);
 }
 
 namespace {
+
 constexpr double kNeedleArea2 = 1e-10;
 constexpr double kNearPlane = 1e-5;
+
+// The needle test of one triangle, whichever corner it starts at and whichever way it runs.
+class NeedleTest {
+ public:
+  NeedleTest(const Plane& plane, double length_scale)
+      : plane_(plane), needle_(kNeedleArea2 * length_scale * length_scale), near_(kNearPlane * length_scale) {}
+  bool operator()(const Vec3& a, const Vec3& b, const Vec3& c) const {
+    const bool touches = std::abs(plane_.signed_distance(a)) <= near_ || std::abs(plane_.signed_distance(b)) <= near_ ||
+                         std::abs(plane_.signed_distance(c)) <= near_;
+    return touches && (b - a).cross(c - a).norm() <= needle_;
+  }
+
+ private:
+  const Plane& plane_;
+  double needle_, near_;
+};
+
 }  // namespace
+
+bool WeldedCells::has_needle_at(const std::vector<Triangle>& soup, const Plane& plane, double length_scale) const {
+  const NeedleTest needle(plane, length_scale);
+  return std::any_of(soup.begin(), soup.end(), [&](const Triangle& t) {
+    return needle(points_[static_cast<std::size_t>(t[0])], points_[static_cast<std::size_t>(t[1])],
+                  points_[static_cast<std::size_t>(t[2])]);
+  });
+}
 
 double needle_length_scale(const ProcedureContext& ctx) {
   return ctx.tolerance.length_scale > 0.0 ? ctx.tolerance.length_scale : ctx.model_size;
 }
 
 bool has_needle_at(std::span<const Mesh> pieces, const Plane& plane, double length_scale) {
-  const double needle = kNeedleArea2 * length_scale * length_scale;
-  const double near = kNearPlane * length_scale;
+  const NeedleTest needle(plane, length_scale);
   for (const Mesh& piece : pieces) {
     for (auto f : piece.faces()) {
       const auto [a, b, c] = triangle_corners(piece, f);
-      const bool touches = std::abs(plane.signed_distance(a)) <= near || std::abs(plane.signed_distance(b)) <= near ||
-                           std::abs(plane.signed_distance(c)) <= near;
-      if (touches && (b - a).cross(c - a).norm() <= needle) return true;
+      if (needle(a, b, c)) return true;
     }
   }
   return false;
@@ -293,17 +320,19 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
     }
   }
 
-  try {
-    std::vector<Mesh> united = welded.glue(extracted, 1);
-    if (united.size() != 1) return std::nullopt;
-    UnionCut result{std::move(united.front()), with_rest ? welded.glue(extracted, 0) : std::vector<Mesh>{}};
-    for (const Plane& plane : planes_) {
-      if (has_needle_at(result.rest, plane, length_scale) ||
-          has_needle_at(std::span(&result.extracted, 1), plane, length_scale)) {
-        return std::nullopt;
-      }
+  // A needle refuses the union whatever the glue makes of it, so the soups are tested first: a
+  // third of base extraction's trials end there, and the glue is then not needed.
+  const std::vector<Triangle> union_soup = welded.soup(extracted, 1);
+  const std::vector<Triangle> rest_soup = with_rest ? welded.soup(extracted, 0) : std::vector<Triangle>{};
+  for (const Plane& plane : planes_) {
+    if (welded.has_needle_at(rest_soup, plane, length_scale) || welded.has_needle_at(union_soup, plane, length_scale)) {
+      return std::nullopt;
     }
-    return result;
+  }
+  try {
+    std::vector<Mesh> united = welded.glue(union_soup);
+    if (united.size() != 1) return std::nullopt;
+    return UnionCut{std::move(united.front()), with_rest ? welded.glue(rest_soup) : std::vector<Mesh>{}};
   } catch (const InvalidMesh&) {
     return std::nullopt;
   }

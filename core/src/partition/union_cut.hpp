@@ -59,9 +59,13 @@ class WeldedCells {
   explicit WeldedCells(const CellComplex& complex, const std::vector<char>* only = nullptr);
   // The cells sharing a cap with cell c.
   const std::vector<int>& neighbours(std::size_t c) const { return neighbours_[c]; }
-  // The triangles of the cells with in_group[c] == group, less the caps two of them share, as
-  // closed meshes; throws InvalidMesh when they do not glue into closed 2-manifolds.
-  std::vector<Mesh> glue(const std::vector<char>& in_group, char group) const;
+  // The triangles of the cells with in_group[c] == group, less the caps two of them share (as
+  // indices into the welded points).
+  std::vector<std::array<int, 3>> soup(const std::vector<char>& in_group, char group) const;
+  // has_needle_at for the meshes the soup glues into, without gluing it.
+  bool has_needle_at(const std::vector<std::array<int, 3>>& soup, const Plane& plane, double length_scale) const;
+  // The soup as closed meshes; throws InvalidMesh when it does not glue into closed 2-manifolds.
+  std::vector<Mesh> glue(const std::vector<std::array<int, 3>>& soup) const;
 
  private:
   std::vector<Vec3> points_;
