@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace splitprint::core::partition {
@@ -302,6 +303,35 @@ TEST(UnionCut, NothingWhenNoSubPartIsLeft) {
   const Mesh block = box(30, 10, 10);
   const std::vector<Plane> planes{Plane{Vec3::UnitZ(), -1.0}, Plane{Vec3::UnitX(), -2.0}};
   EXPECT_FALSE(union_cut(block, planes, -1, {5, 5, 0}, 30.0).has_value());
+}
+
+TEST(UnionCut, SurfaceDistanceSkipsOnlyTrianglesThatCannotBeNearer) {
+  // Against every triangle measured, for points on, inside, near and far from the octopus: the same
+  // distance to the last bit, and under a limit, the same where it is within the limit.
+  const Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  const BoundingBox box = bounding_box(model);
+  Rng rng(3);
+  std::uniform_real_distribution<double> unit(-0.2, 1.2);
+  int within = 0;
+  for (int i = 0; i < 200; ++i) {
+    Vec3 p = box.min + Vec3(unit(rng), unit(rng), unit(rng)).cwiseProduct(box.extent());
+    if (i % 4 == 0) p = model.point(Mesh::VertexHandle(i * 7 % static_cast<int>(model.n_vertices())));
+    double every = std::numeric_limits<double>::infinity();
+    for (auto f : model.faces()) {
+      const auto [a, b, c] = triangle_corners(model, f);
+      every = std::min(every, point_triangle_distance_squared(p, a, b, c));
+    }
+    EXPECT_EQ(surface_distance_squared(p, model), every);
+    const double limit2 = 0.01 * box.diagonal() * box.diagonal();
+    const double limited = surface_distance_squared(p, model, limit2);
+    if (every <= limit2) {
+      EXPECT_EQ(limited, every);
+      ++within;
+    } else {
+      EXPECT_GT(limited, limit2);
+    }
+  }
+  EXPECT_GT(within, 50);
 }
 
 TEST(UnionCut, SoupsHaveTheNeedlesTheirGluedMeshesHave) {

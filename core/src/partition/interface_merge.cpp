@@ -77,7 +77,7 @@ std::vector<int> leaf_of_cells(const CellComplex& complex, const std::vector<con
       for (std::size_t i = 0; i < leaves.size(); ++i) {
         const double box_d = distance_to_box(*probe, boxes[i]);
         if (box_d * box_d > best_d2) continue;
-        const double d2 = surface_distance_squared(*probe, *leaves[i]);
+        const double d2 = surface_distance_squared(*probe, *leaves[i], best_d2);
         if (d2 <= best_d2) {
           best_d2 = d2;
           best = static_cast<int>(i);

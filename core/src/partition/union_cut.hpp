@@ -7,6 +7,7 @@
 #include <splitprint/core/plane.hpp>
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -75,8 +76,10 @@ class WeldedCells {
   std::vector<std::vector<int>> neighbours_;
 };
 
-// Squared distance from p to the nearest of the mesh's triangles.
-double surface_distance_squared(const Vec3& p, const Mesh& mesh);
+// Squared distance from p to the nearest of the mesh's triangles, when that is at most `limit2`;
+// else some value above limit2.
+double surface_distance_squared(const Vec3& p, const Mesh& mesh,
+                                double limit2 = std::numeric_limits<double>::infinity());
 // 0 when p is inside the closed mesh (its winding number about p is 1), else p's distance to its
 // surface.
 double distance_to_cell(const Vec3& p, const Mesh& mesh);
