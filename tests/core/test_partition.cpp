@@ -485,6 +485,34 @@ TEST(Partition, TheProgressCallbackCancels) {
   EXPECT_THROW(partition_mesh(j, options), Cancelled);
 }
 
+TEST(PostProcess, RestingAreasAreEveryFaceOnTheBedSummedInOrder) {
+  // For a CAD part's flat regions and for tilted directions: the faces with every corner within
+  // the tolerance of the lowest point, their areas summed in face order, to the last bit.
+  const Mesh part = load_mesh(test::shared_path("models/cad/casting.obj")).mesh;
+  const RestingAreas areas(part);
+  const double eps = 1e-6 * bounding_box(part).diagonal();
+  std::vector<Vec3> directions;
+  for (const RestingCandidate& region : resting_candidates(part, 0.0)) directions.push_back(region.direction);
+  directions.resize(std::min<std::size_t>(directions.size(), 40));
+  for (const Vec3& tilted : {Vec3(0.3, -0.2, 1.0), Vec3(1, 1, 1), Vec3(-0.7, 0.1, -0.2)}) directions.push_back(tilted);
+  int flat = 0;
+  for (const Vec3& direction : directions) {
+    const Vec3 d = direction.normalized();
+    double lowest = std::numeric_limits<double>::infinity();
+    for (auto v : part.vertices()) lowest = std::min(lowest, d.dot(part.point(v)));
+    double every = 0.0;
+    for (auto f : part.faces()) {
+      bool on_bed = true;
+      for (auto v : part.fv_range(f)) on_bed = on_bed && d.dot(part.point(v)) <= lowest + eps;
+      if (on_bed) every += face_area(part, f);
+    }
+    EXPECT_EQ(areas(direction), every);
+    EXPECT_EQ(resting_area(part, direction), every);
+    flat += every > 0.0;
+  }
+  EXPECT_GT(flat, 5);
+}
+
 // A leaf as the search may leave it: printable, but standing on a corner.
 TEST(PostProcess, APartOnACornerIsStoodOnItsBroadestFace) {
   auto leaf = std::make_shared<Node>();

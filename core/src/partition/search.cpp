@@ -445,10 +445,11 @@ bool retract_once(std::vector<NodePtr>& leaves, const SearchSettings& settings, 
 // edge: a slicer gets no first layer there. Among the part's flat regions larger than what it rests
 // on now, the largest that it prints from (and fits) becomes its direction.
 NodePtr settle_on_broadest_base(const NodePtr& leaf, const SearchSettings& settings) {
-  const double current = resting_area(leaf->mesh, *leaf->build_direction);
+  const RestingAreas resting_area(leaf->mesh);
+  const double current = resting_area(*leaf->build_direction);
   for (const RestingCandidate& region : resting_candidates(leaf->mesh, current)) {
     if (region.area <= current) break;
-    if (resting_area(leaf->mesh, region.direction) <= current) continue;  // not the lowest along it
+    if (resting_area(region.direction) <= current) continue;  // not the lowest along it
     if (!printable_from(leaf->mesh, region.direction, settings)) continue;
     auto settled = std::make_shared<Node>(*leaf);
     settled->build_direction = region.direction;
@@ -966,7 +967,8 @@ std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSetti
   std::vector<std::pair<const Node*, int>> done;
   while (retract_once(leaves, settings, retraction, done, cuts_done)) {
   }
-  for (NodePtr& leaf : leaves) leaf = settle_on_broadest_base(leaf, settings);
+  // Each leaf settles on its own, so they are settled side by side.
+  for_each_index(settings.ctx.pool, leaves.size(), [&](std::size_t i) { leaves[i] = settle_on_broadest_base(leaves[i], settings); });
   return leaves;
 }
 
