@@ -49,42 +49,26 @@ std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_ar
   return candidates;
 }
 
-double resting_area(const Mesh& mesh, const Vec3& direction) { return RestingAreas(mesh)(direction); }
-
-RestingAreas::RestingAreas(const Mesh& mesh)
-    : mesh_(mesh), points_(mesh.points(), mesh.points() + mesh.n_vertices()), first_face_(mesh.n_vertices() + 1, 0),
-      eps_(1e-6 * std::max(bounding_box(mesh).diagonal(), 1e-9)) {
-  for (auto f : mesh.faces()) {
-    for (auto v : mesh.fv_range(f)) ++first_face_[static_cast<std::size_t>(v.idx()) + 1];
-  }
-  for (std::size_t v = 0; v + 1 < first_face_.size(); ++v) first_face_[v + 1] += first_face_[v];
-  faces_.resize(static_cast<std::size_t>(first_face_.back()));
-  std::vector<int> fill(first_face_.begin(), first_face_.end() - 1);
-  for (auto f : mesh.faces()) {
-    for (auto v : mesh.fv_range(f)) faces_[static_cast<std::size_t>(fill[static_cast<std::size_t>(v.idx())]++)] = f.idx();
-  }
-}
-
-double RestingAreas::operator()(const Vec3& direction) const {
+double resting_area(const Mesh& mesh, const Vec3& direction) {
   const Vec3 d = direction.normalized();
   double lowest = std::numeric_limits<double>::infinity();
-  for (const Vec3& p : points_) lowest = std::min(lowest, d.dot(p));
-  const double bed = lowest + eps_;
-  // A face on the bed has every corner that low; summed in face order, as a pass over all would.
+  for (auto v : mesh.vertices()) lowest = std::min(lowest, d.dot(mesh.point(v)));
+  const double bed = lowest + 1e-6 * std::max(bounding_box(mesh).diagonal(), 1e-9);
+  // A face on the bed has every corner that low, so only the faces around the points that low are
+  // looked at (a part stands on a few of its thousands of faces); summed in face order.
   std::vector<int> on_bed;
-  for (std::size_t v = 0; v < points_.size(); ++v) {
-    if (d.dot(points_[v]) > bed) continue;
-    for (int i = first_face_[v]; i < first_face_[v + 1]; ++i) {
-      const Mesh::FaceHandle f(faces_[static_cast<std::size_t>(i)]);
+  for (auto v : mesh.vertices()) {
+    if (d.dot(mesh.point(v)) > bed) continue;
+    for (auto f : mesh.vf_range(v)) {
       bool low = true;
-      for (auto w : mesh_.fv_range(f)) low = low && d.dot(points_[static_cast<std::size_t>(w.idx())]) <= bed;
+      for (auto w : mesh.fv_range(f)) low = low && d.dot(mesh.point(w)) <= bed;
       if (low) on_bed.push_back(f.idx());
     }
   }
   std::sort(on_bed.begin(), on_bed.end());
   on_bed.erase(std::unique(on_bed.begin(), on_bed.end()), on_bed.end());
   double total = 0.0;
-  for (int f : on_bed) total += face_area(mesh_, Mesh::FaceHandle(f));
+  for (int f : on_bed) total += face_area(mesh, Mesh::FaceHandle(f));
   return total;
 }
 

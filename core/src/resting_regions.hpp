@@ -21,19 +21,4 @@ std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_ar
 // diagonal): what the part rests on when built that way; 0 on a point or an edge.
 double resting_area(const Mesh& mesh, const Vec3& direction);
 
-// resting_area for many directions of one mesh: after a pass over the points for the lowest, only
-// the faces around the points that low are looked at.
-class RestingAreas {
- public:
-  explicit RestingAreas(const Mesh& mesh);
-  double operator()(const Vec3& direction) const;
-
- private:
-  const Mesh& mesh_;
-  std::vector<Vec3> points_;
-  std::vector<int> first_face_;  // faces around vertex v: faces_[first_face_[v], first_face_[v + 1])
-  std::vector<int> faces_;
-  double eps_ = 0.0;
-};
-
 }  // namespace splitprint::core

@@ -361,7 +361,7 @@ TEST(UnionCut, SoupsHaveTheNeedlesTheirGluedMeshesHave) {
         continue;
       }
       for (const Plane& plane : complex->planes()) {
-        const bool in_soup = welded.has_needle_at(soup, plane, 150.0);
+        const bool in_soup = welded.has_needle_at(soup, std::span(&plane, 1), 150.0);
         EXPECT_EQ(in_soup, has_needle_at(glued, plane, 150.0));
         needles += in_soup;
         ++compared;
@@ -485,11 +485,10 @@ TEST(Partition, TheProgressCallbackCancels) {
   EXPECT_THROW(partition_mesh(j, options), Cancelled);
 }
 
-TEST(PostProcess, RestingAreasAreEveryFaceOnTheBedSummedInOrder) {
+TEST(PostProcess, RestingAreaIsEveryFaceOnTheBedSummedInOrder) {
   // For a CAD part's flat regions and for tilted directions: the faces with every corner within
   // the tolerance of the lowest point, their areas summed in face order, to the last bit.
   const Mesh part = load_mesh(test::shared_path("models/cad/casting.obj")).mesh;
-  const RestingAreas areas(part);
   const double eps = 1e-6 * bounding_box(part).diagonal();
   std::vector<Vec3> directions;
   for (const RestingCandidate& region : resting_candidates(part, 0.0)) directions.push_back(region.direction);
@@ -506,7 +505,6 @@ TEST(PostProcess, RestingAreasAreEveryFaceOnTheBedSummedInOrder) {
       for (auto v : part.fv_range(f)) on_bed = on_bed && d.dot(part.point(v)) <= lowest + eps;
       if (on_bed) every += face_area(part, f);
     }
-    EXPECT_EQ(areas(direction), every);
     EXPECT_EQ(resting_area(part, direction), every);
     flat += every > 0.0;
   }

@@ -270,9 +270,7 @@ std::optional<Mesh> LeafCells::unite(LeafSet set) const {
   std::vector<char> in_set(owner_.size(), 0);
   for (std::size_t c = 0; c < owner_.size(); ++c) in_set[c] = set >> owner_[c] & 1;
   const auto soup = welded_.soup(in_set, 1);
-  for (const Plane& plane : complex_.planes()) {
-    if (welded_.has_needle_at(soup, plane, length_scale_)) return std::nullopt;
-  }
+  if (welded_.has_needle_at(soup, complex_.planes(), length_scale_)) return std::nullopt;
   std::vector<Mesh> united;
   try {
     united = welded_.glue(soup);

@@ -180,11 +180,14 @@ class NeedleTest {
 
 }  // namespace
 
-bool WeldedCells::has_needle_at(const std::vector<Triangle>& soup, const Plane& plane, double length_scale) const {
-  const NeedleTest needle(plane, length_scale);
-  return std::any_of(soup.begin(), soup.end(), [&](const Triangle& t) {
-    return needle(points_[static_cast<std::size_t>(t[0])], points_[static_cast<std::size_t>(t[1])],
-                  points_[static_cast<std::size_t>(t[2])]);
+bool WeldedCells::has_needle_at(const std::vector<Triangle>& soup, std::span<const Plane> planes,
+                                double length_scale) const {
+  return std::any_of(planes.begin(), planes.end(), [&](const Plane& plane) {
+    const NeedleTest needle(plane, length_scale);
+    return std::any_of(soup.begin(), soup.end(), [&](const Triangle& t) {
+      return needle(points_[static_cast<std::size_t>(t[0])], points_[static_cast<std::size_t>(t[1])],
+                    points_[static_cast<std::size_t>(t[2])]);
+    });
   });
 }
 
@@ -329,10 +332,8 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   // third of base extraction's trials end there, and the glue is then not needed.
   const std::vector<Triangle> union_soup = welded.soup(extracted, 1);
   const std::vector<Triangle> rest_soup = with_rest ? welded.soup(extracted, 0) : std::vector<Triangle>{};
-  for (const Plane& plane : planes_) {
-    if (welded.has_needle_at(rest_soup, plane, length_scale) || welded.has_needle_at(union_soup, plane, length_scale)) {
-      return std::nullopt;
-    }
+  if (welded.has_needle_at(rest_soup, planes_, length_scale) || welded.has_needle_at(union_soup, planes_, length_scale)) {
+    return std::nullopt;
   }
   try {
     std::vector<Mesh> united = welded.glue(union_soup);

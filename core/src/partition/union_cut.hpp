@@ -63,8 +63,9 @@ class WeldedCells {
   // The triangles of the cells with in_group[c] == group, less the caps two of them share (as
   // indices into the welded points).
   std::vector<std::array<int, 3>> soup(const std::vector<char>& in_group, char group) const;
-  // has_needle_at for the meshes the soup glues into, without gluing it.
-  bool has_needle_at(const std::vector<std::array<int, 3>>& soup, const Plane& plane, double length_scale) const;
+  // has_needle_at at any of the planes for the meshes the soup glues into, without gluing it.
+  bool has_needle_at(const std::vector<std::array<int, 3>>& soup, std::span<const Plane> planes,
+                     double length_scale) const;
   // The soup as closed meshes; throws InvalidMesh when it does not glue into closed 2-manifolds.
   std::vector<Mesh> glue(const std::vector<std::array<int, 3>>& soup) const;
 
