@@ -158,7 +158,7 @@ void write_ply_face_colours(const std::filesystem::path& path, const Mesh& mesh,
   std::vector<std::array<unsigned char, 3>> colours;
   colours.reserve(soup.triangles.size());
   for (auto f : mesh.faces())
-    if (!mesh.status(f).deleted()) colours.push_back(face_rgb[f.idx()]);
+    if (!is_deleted(mesh, f)) colours.push_back(face_rgb[f.idx()]);
   // Doubles keep the coordinates exact; every PLY reader in common use accepts them.
   std::string out = "ply\nformat binary_little_endian 1.0\ncomment written by splitprint\n";
   out += "element vertex " + std::to_string(soup.vertices.size()) + "\n";

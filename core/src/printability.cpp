@@ -80,7 +80,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 hi = -lo;
   for (std::size_t i = 0; i < nv; ++i) {
-    if (mesh.status(Mesh::VertexHandle(static_cast<int>(i))).deleted()) continue;
+    if (is_deleted(mesh, Mesh::VertexHandle(static_cast<int>(i)))) continue;
     lo = lo.cwiseMin(points[i]);
     hi = hi.cwiseMax(points[i]);
   }
@@ -105,7 +105,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     FaceScratch& fs = face[i];
     fs = FaceScratch{};
     const Mesh::FaceHandle f(static_cast<int>(i));
-    if (mesh.status(f).deleted()) continue;
+    if (is_deleted(mesh, f)) continue;
     // prev and next both hang off h0: two dependent memory loads instead of three.
     const auto h0 = mesh.halfedge_handle(f);
     fs.corner[0] = mesh.to_vertex_handle(mesh.prev_halfedge_handle(h0)).idx();
@@ -153,7 +153,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   // gathered only for them.
   for (std::size_t i = 0; i < nv; ++i) {
     const Mesh::VertexHandle v(static_cast<int>(i));
-    if (mesh.status(v).deleted() || mesh.is_isolated(v)) continue;
+    if (is_deleted(mesh, v) || mesh.is_isolated(v)) continue;
     const double h = height(v.idx());
     if (h < -tol) {
       mark[i] |= kUnsupported;
@@ -262,7 +262,7 @@ Plane bed_plane(const Mesh& mesh, const Vec3& build_direction) {
   const Plane direction = Plane::from_normal_offset(build_direction, 0.0);
   double lowest = std::numeric_limits<double>::infinity();
   for (auto v : mesh.vertices()) {
-    if (!mesh.status(v).deleted()) lowest = std::min(lowest, direction.normal.dot(mesh.point(v)));
+    if (!is_deleted(mesh, v)) lowest = std::min(lowest, direction.normal.dot(mesh.point(v)));
   }
   if (!std::isfinite(lowest)) throw InvalidMesh("an empty mesh has no bed plane");
   return Plane{direction.normal, lowest};

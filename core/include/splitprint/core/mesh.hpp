@@ -20,15 +20,22 @@ using Vec3 = Eigen::Vector3d;
 struct MeshTraits : OpenMesh::DefaultTraits {
   using Point = Vec3;
   using Normal = Vec3;
-  VertexAttributes(OpenMesh::Attributes::Status);
-  // No stored face normals: every reader computes them from the points (face_unit_normal), so a
-  // stored copy would only cost its computation and 24 bytes per face in every mesh built or copied.
-  FaceAttributes(OpenMesh::Attributes::Status);
-  EdgeAttributes(OpenMesh::Attributes::Status);
-  HalfedgeAttributes(OpenMesh::Attributes::Status | OpenMesh::Attributes::PrevHalfedge);
+  // No stored attributes beyond the connectivity: no face normals (every reader computes them from
+  // the points, face_unit_normal), no status flags (nothing here deletes elements), no previous
+  // halfedges (a triangle's is its next's next). Each would cost memory, and its filling, in every
+  // mesh built or copied, and the partition search builds and copies thousands.
+  VertexAttributes(OpenMesh::Attributes::None);
+  FaceAttributes(OpenMesh::Attributes::None);
+  EdgeAttributes(OpenMesh::Attributes::None);
+  HalfedgeAttributes(OpenMesh::Attributes::None);
 };
 
 using Mesh = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
+
+// A caller that requests status flags to delete elements may not have collected the garbage yet;
+// those elements are skipped.
+inline bool is_deleted(const Mesh& mesh, Mesh::VertexHandle v) { return mesh.has_vertex_status() && mesh.status(v).deleted(); }
+inline bool is_deleted(const Mesh& mesh, Mesh::FaceHandle f) { return mesh.has_face_status() && mesh.status(f).deleted(); }
 
 // An indexed triangle list as read from a file, before any topology is imposed on it.
 struct TriangleSoup {
