@@ -106,9 +106,10 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     fs = FaceScratch{};
     const Mesh::FaceHandle f(static_cast<int>(i));
     if (is_deleted(mesh, f)) continue;
-    // prev and next both hang off h0: two dependent memory loads instead of three.
+    // h0's start is its opposite's end, stored beside it: with its next, two dependent loads (the
+    // mesh keeps no previous halfedges, and walking to one would take three).
     const auto h0 = mesh.halfedge_handle(f);
-    fs.corner[0] = mesh.to_vertex_handle(mesh.prev_halfedge_handle(h0)).idx();
+    fs.corner[0] = mesh.from_vertex_handle(h0).idx();
     fs.corner[1] = mesh.to_vertex_handle(h0).idx();
     fs.corner[2] = mesh.to_vertex_handle(mesh.next_halfedge_handle(h0)).idx();
     const Vec3& p0 = points[fs.corner[0]];
