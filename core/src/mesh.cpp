@@ -33,13 +33,11 @@ TriangleSoup soup_from_mesh(const Mesh& mesh) {
   soup.vertices.reserve(mesh.n_vertices());
   std::vector<int> index(mesh.n_vertices(), -1);
   for (auto v : mesh.vertices()) {
-    if (is_deleted(mesh, v)) continue;
     index[v.idx()] = static_cast<int>(soup.vertices.size());
     soup.vertices.push_back(mesh.point(v));
   }
   soup.triangles.reserve(mesh.n_faces());
   for (auto f : mesh.faces()) {
-    if (is_deleted(mesh, f)) continue;
     std::array<int, 3> t{};
     int k = 0;
     for (auto v : mesh.fv_range(f)) t[k++] = index[v.idx()];

@@ -157,8 +157,7 @@ void write_ply_face_colours(const std::filesystem::path& path, const Mesh& mesh,
   const TriangleSoup soup = soup_from_mesh(mesh);
   std::vector<std::array<unsigned char, 3>> colours;
   colours.reserve(soup.triangles.size());
-  for (auto f : mesh.faces())
-    if (!is_deleted(mesh, f)) colours.push_back(face_rgb[f.idx()]);
+  for (auto f : mesh.faces()) colours.push_back(face_rgb[f.idx()]);
   // Doubles keep the coordinates exact; every PLY reader in common use accepts them.
   std::string out = "ply\nformat binary_little_endian 1.0\ncomment written by splitprint\n";
   out += "element vertex " + std::to_string(soup.vertices.size()) + "\n";

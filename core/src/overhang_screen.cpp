@@ -22,7 +22,6 @@ OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const Pr
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 hi = -lo;
   for (auto v : mesh.vertices()) {
-    if (is_deleted(mesh, v)) continue;
     compact[v.idx()] = static_cast<int>(points_.size());
     points_.push_back(mesh.point(v));
     lo = lo.cwiseMin(mesh.point(v));
@@ -34,7 +33,6 @@ OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const Pr
   const double degenerate_area2 = printability::kDegenerateArea2 * diagonal * diagonal;
   faces_.reserve(mesh.n_faces());
   for (auto f : mesh.faces()) {
-    if (is_deleted(mesh, f)) continue;
     Face face;
     int k = 0;
     for (auto v : mesh.fv_range(f)) {

@@ -23,6 +23,11 @@ using printability::kHeightTolerance;
 // down by more than rounding: Σ n·d < -kDownSlack · Σ |n|.
 constexpr double kDownSlack = 1e-12;
 
+// The loops below run over element indices, which, unlike the mesh's element ranges, do not skip
+// elements that a caller keeping status flags deleted without collecting the garbage.
+bool is_deleted(const Mesh& mesh, Mesh::VertexHandle v) { return mesh.has_vertex_status() && mesh.status(v).deleted(); }
+bool is_deleted(const Mesh& mesh, Mesh::FaceHandle f) { return mesh.has_face_status() && mesh.status(f).deleted(); }
+
 constexpr double kSupportedScore = 0.0;
 constexpr double kOverhangScore = 1.0;
 constexpr double kUnsupportedScore = 100.0;

@@ -25,7 +25,7 @@ std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_ar
   std::vector<Mesh::FaceHandle> queue;
   std::vector<RestingCandidate> candidates;
   for (auto seed : mesh.faces()) {
-    if (visited[seed.idx()] || is_deleted(mesh, seed)) continue;
+    if (visited[seed.idx()]) continue;
     const Vec3 seed_normal = normal[seed.idx()];
     Vec3 normal_sum = Vec3::Zero();  // Σ area × unit normal
     double region_area = 0.0;

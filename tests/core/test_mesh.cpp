@@ -59,6 +59,25 @@ TEST(Mesh, SoupRoundTripAndBadIndex) {
   EXPECT_THROW(core::mesh_from_soup(bad), core::InvalidMesh);
 }
 
+TEST(Mesh, SoupLeavesOutDeletedElements) {
+  // The mesh type stores no status flags; a caller that requests them and deletes elements without
+  // collecting the garbage gets a soup without them.
+  auto m = test::box(1, 1, 1);
+  m.request_vertex_status();
+  m.request_edge_status();
+  m.request_halfedge_status();
+  m.request_face_status();
+  const auto a = m.add_vertex(core::Vec3(5, 0, 0));
+  const auto b = m.add_vertex(core::Vec3(6, 0, 0));
+  const auto c = m.add_vertex(core::Vec3(5, 1, 0));
+  const auto stray = m.add_face(a, b, c);
+  m.delete_face(stray, true);
+  ASSERT_EQ(m.n_faces(), 13u);  // still stored: no garbage collection
+  const auto soup = core::soup_from_mesh(m);
+  EXPECT_EQ(soup.vertices.size(), 8u);
+  EXPECT_EQ(soup.triangles.size(), 12u);
+}
+
 TEST(Mesh, TransformAndScale) {
   auto m = test::box(1, 2, 3);
   core::scale_uniform(m, 2.0);

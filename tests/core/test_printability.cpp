@@ -292,6 +292,26 @@ TEST(Printability, VerticesBelowTheBedAreUnsupported) {
   EXPECT_EQ(core::check_printable(cone, core::Plane{kUp, 3.5}, 135).unsupported_vertices.size(), 18u);
 }
 
+TEST(Printability, DeletedFacesAreNotJudged) {
+  // A caller that keeps status flags and deletes a face without collecting the garbage: the stray
+  // face below the bed, facing down, would make the box unprintable if it were judged.
+  auto b = test::box(1, 1, 1);
+  b.request_vertex_status();
+  b.request_edge_status();
+  b.request_halfedge_status();
+  b.request_face_status();
+  const auto u = b.add_vertex(Vec3(5, 0, -5));
+  const auto v = b.add_vertex(Vec3(6, 0, -5));
+  const auto w = b.add_vertex(Vec3(5, 1, -5));
+  const auto stray = b.add_face(u, w, v);
+  EXPECT_FALSE(core::check_printable(b, core::Plane{kUp, 0.0}, 135).printable);
+  b.delete_face(stray, true);
+  const auto r = core::check_printable(b, core::Plane{kUp, 0.0}, 135);
+  EXPECT_TRUE(r.printable);
+  EXPECT_TRUE(r.overhang_faces.empty());
+  EXPECT_TRUE(r.unsupported_vertices.empty());
+}
+
 TEST(Printability, RejectsMeaninglessAngles) {
   const auto b = test::box(1, 1, 1);
   const auto bed = core::bed_plane(b, kUp);

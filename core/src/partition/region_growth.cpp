@@ -229,7 +229,6 @@ FaceGraph::FaceGraph(const Mesh& part)
       doubled_normal(part.n_faces(), Vec3::Zero()),
       first_face_of_vertex(part.n_vertices() + 1, 0) {
   for (auto f : part.faces()) {
-    if (is_deleted(part, f)) continue;
     auto& c = corners[static_cast<std::size_t>(f.idx())];
     int k = 0;
     for (auto v : part.fv_range(f)) c[static_cast<std::size_t>(k++)] = v.idx();

@@ -32,11 +32,6 @@ struct MeshTraits : OpenMesh::DefaultTraits {
 
 using Mesh = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
 
-// A caller that requests status flags to delete elements may not have collected the garbage yet;
-// those elements are skipped.
-inline bool is_deleted(const Mesh& mesh, Mesh::VertexHandle v) { return mesh.has_vertex_status() && mesh.status(v).deleted(); }
-inline bool is_deleted(const Mesh& mesh, Mesh::FaceHandle f) { return mesh.has_face_status() && mesh.status(f).deleted(); }
-
 // An indexed triangle list as read from a file, before any topology is imposed on it.
 struct TriangleSoup {
   std::vector<Vec3> vertices;
