@@ -267,9 +267,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
 Plane bed_plane(const Mesh& mesh, const Vec3& build_direction) {
   const Plane direction = Plane::from_normal_offset(build_direction, 0.0);
   double lowest = std::numeric_limits<double>::infinity();
-  for (auto v : mesh.vertices()) {
-    if (!is_deleted(mesh, v)) lowest = std::min(lowest, direction.normal.dot(mesh.point(v)));
-  }
+  for (auto v : mesh.vertices()) lowest = std::min(lowest, direction.normal.dot(mesh.point(v)));
   if (!std::isfinite(lowest)) throw InvalidMesh("an empty mesh has no bed plane");
   return Plane{direction.normal, lowest};
 }

@@ -63,10 +63,7 @@ TEST(Mesh, SoupLeavesOutDeletedElements) {
   // The mesh type stores no status flags; a caller that requests them and deletes elements without
   // collecting the garbage gets a soup without them.
   auto m = test::box(1, 1, 1);
-  m.request_vertex_status();
-  m.request_edge_status();
-  m.request_halfedge_status();
-  m.request_face_status();
+  test::request_status_flags(m);
   const auto a = m.add_vertex(core::Vec3(5, 0, 0));
   const auto b = m.add_vertex(core::Vec3(6, 0, 0));
   const auto c = m.add_vertex(core::Vec3(5, 1, 0));

@@ -219,11 +219,7 @@ TEST(PlaneCut, VerticesWithinToleranceCountAsInThePlane) {
 
 TEST(PlaneCut, OpenMeshIsRejected) {
   Mesh b = test::box(1, 1, 1);
-  // The mesh type keeps no status flags; deleting needs them.
-  b.request_vertex_status();
-  b.request_edge_status();
-  b.request_halfedge_status();
-  b.request_face_status();
+  test::request_status_flags(b);
   b.delete_face(*b.faces_begin(), false);
   b.garbage_collection();
   EXPECT_THROW(core::plane_cut(b, plane(0, 0, 1, 0.5)), core::InvalidMesh);

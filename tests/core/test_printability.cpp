@@ -296,10 +296,7 @@ TEST(Printability, DeletedFacesAreNotJudged) {
   // A caller that keeps status flags and deletes a face without collecting the garbage: the stray
   // face below the bed, facing down, would make the box unprintable if it were judged.
   auto b = test::box(1, 1, 1);
-  b.request_vertex_status();
-  b.request_edge_status();
-  b.request_halfedge_status();
-  b.request_face_status();
+  test::request_status_flags(b);
   const auto u = b.add_vertex(Vec3(5, 0, -5));
   const auto v = b.add_vertex(Vec3(6, 0, -5));
   const auto w = b.add_vertex(Vec3(5, 1, -5));

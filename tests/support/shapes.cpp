@@ -235,4 +235,11 @@ core::Mesh jack(double length) {
   return voxel_solid(cells, length / 5.0);
 }
 
+void request_status_flags(core::Mesh& mesh) {
+  mesh.request_vertex_status();
+  mesh.request_edge_status();
+  mesh.request_halfedge_status();
+  mesh.request_face_status();
+}
+
 }  // namespace splitprint::test

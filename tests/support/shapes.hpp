@@ -59,4 +59,7 @@ core::Mesh voxel_solid(const std::vector<std::array<int, 3>>& cells, double cell
 // way it lies, bars overhang, so it needs cutting (like examples/jack.obj).
 core::Mesh jack(double length);
 
+// The mesh type keeps no status flags; a test that deletes elements requests them on its mesh first.
+void request_status_flags(core::Mesh& mesh);
+
 }  // namespace splitprint::test
