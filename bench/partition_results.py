@@ -63,6 +63,7 @@ def run_one(cli, model, theta, seed, mode, timeout, search_end):
     subprocess.run(["rm", "-rf", out])
     return {"parts": len(spec["parts"]), "seconds": seconds, "verify": "OK" if v.returncode == 0 else "FAIL",
             "best_found_seconds": spec["stats"].get("best_found_seconds"),
+            "stages": spec["stats"].get("stages"),
             "verify_output": v.stdout.strip().splitlines()[-1:]}
 
 

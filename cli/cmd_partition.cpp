@@ -107,6 +107,10 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
                      {"unsupported_ridges", part.unsupported_ridges},
                      {"build_direction", {part.build_direction.x(), part.build_direction.y(), part.build_direction.z()}}});
   }
+  nlohmann::json stages = nlohmann::json::array();
+  for (const core::SearchStage& stage : result.stages) {
+    stages.push_back({{"stage", stage.name}, {"parts", stage.parts}, {"cuts", stage.cuts}, {"seconds", stage.seconds}});
+  }
   summary = {{"input", loaded.path.string()},
              {"theta_crit_deg", command.theta_crit_deg},
              {"units", "mm"},
@@ -122,7 +126,8 @@ void write_outputs(const fs::path& folder, const LoadedModel& loaded, const Part
                {"seed", command.seed},
                {"threads", result.threads},
                {"search_end", command.search_end},
-               {"parts_before_post_processing", result.parts_before_post_processing}}}};
+               {"parts_before_post_processing", result.parts_before_post_processing},
+               {"stages", stages}}}};
   write_text_file(folder / "partition.json", summary.dump(1) + "\n");
 
   const std::vector<int> label = core::part_of_each_face(loaded.mesh, result.parts);

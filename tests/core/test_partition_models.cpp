@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <limits>
 #include <ostream>
 
 namespace splitprint::core {
@@ -114,6 +115,29 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
   EXPECT_GE(stats["threads"].get<int>(), 1);
   EXPECT_GE(stats["best_found_seconds"].get<double>(), 0.0);
   EXPECT_LE(stats["best_found_seconds"].get<double>(), stats["seconds"].get<double>());
+  // The stages, in order: each as it ended, cuts and seconds cumulative, the best partition's parts
+  // never rising; the parts written are at most the last stage's (post-processing only merges).
+  const nlohmann::json& stages = stats["stages"];
+  ASSERT_FALSE(stages.empty());
+  EXPECT_TRUE(stages[0]["stage"].get<std::string>().ends_with("whole model"));
+  int cuts_before = 0, parts_before = std::numeric_limits<int>::max();
+  double seconds_before = 0.0;
+  for (const nlohmann::json& stage : stages) {
+    EXPECT_GE(stage["cuts"].get<int>(), cuts_before);
+    EXPECT_GE(stage["seconds"].get<double>(), seconds_before);
+    cuts_before = stage["cuts"].get<int>();
+    seconds_before = stage["seconds"].get<double>();
+    if (stage["parts"].get<int>() > 0) {
+      EXPECT_LE(stage["parts"].get<int>(), parts_before);
+      parts_before = stage["parts"].get<int>();
+    }
+  }
+  EXPECT_LE(cuts_before, stats["cuts"].get<int>());
+  EXPECT_LE(seconds_before, stats["seconds"].get<double>());
+  EXPECT_GT(stages.back()["parts"].get<int>(), 0);
+  if (c.first_layer == 0.0) {
+    EXPECT_LE(summary["parts"].size(), static_cast<std::size_t>(stages.back()["parts"].get<int>()));
+  }
   // octopus at 150°, 300 cuts, seed 1: one sliver of 14.7 mm³ in 101,000 (15 parts before the
   // pieces were searched again and 2.5 mm³ then; 12 now).
   EXPECT_LT(without_first_layer, 2e-4 * signed_volume(input));

@@ -278,20 +278,29 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
         return options.progress((used + fraction * share) / budget, stage_prefix + std::string(stage));
       };
     };
+    auto stage_ended = [&](const std::string& name, const partition::FoundPartition& found) {
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      result.stages.push_back({stage_prefix + name, found.empty() ? 0 : found.parts, result.cuts, seconds});
+    };
     const int reserve = static_cast<int>(kPieceSearchShare * budget);
     partition::FoundPartition best = partition::search_partition(
         roots, options, base_settings, budget - reserve, stream++, progress_from_here(), result, &best_when);
+    stage_ended("whole model", best);
     if (best.empty()) {  // nothing yet: the pieces' share goes to the whole model
       partition::SearchSettings settings = base_settings;
       if (last_resort) settings.params.max_depth *= kDeeperSearchFactor;
-      return partition::search_partition(roots, options, settings, left(), stream++, progress_from_here(), result,
+      best = partition::search_partition(roots, options, settings, left(), stream++, progress_from_here(), result,
                                          &best_when);
+      stage_ended(last_resort ? "whole model, deeper" : "whole model, the pieces' share", best);
+      return best;
     }
     const int fewest_possible = static_cast<int>(partition::fewest_parts_from(roots));
     if (best.parts <= fewest_possible) return best;
     best = partition::search_pieces_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
+    stage_ended("pieces alone", best);
     if (best.parts > fewest_possible) {
       best = partition::search_groups_again(std::move(best), options, base_settings, left(), stream, result, &best_when);
+      stage_ended("groups alone", best);
     }
     // What the pieces left over goes to the whole model again: another restart, when restarts are on.
     if (options.restart_until_budget && best.parts > fewest_possible && left() >= kLeftoverCuts) {
@@ -302,6 +311,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
         best = std::move(again);
         best_when = again_when;
       }
+      stage_ended("whole model again", best);
     }
     return best;
   };

@@ -81,6 +81,16 @@ struct PartitionPart {
   bool first_layer = true;
 };
 
+// One stage of the search (the whole model, its pieces alone, groups of its parts alone, the whole
+// model again) as it ended: the best partition's parts so far (0: none yet), the cuts made and the
+// seconds from the start, both cumulative.
+struct SearchStage {
+  std::string name;
+  int parts = 0;
+  int cuts = 0;
+  double seconds = 0.0;
+};
+
 struct PartitionResult {
   std::vector<PartitionPart> parts;  // empty when no support-free partition was found
   int cuts = 0;                      // plane cuts the search performed (both searches under RidgeRule::prefer)
@@ -94,6 +104,7 @@ struct PartitionResult {
   int threads = 1;
   bool ridges_judged = false;        // false under the paper's rule, RidgeRule::ignore, or prefer's second search
   int ridge_fallback_cuts = 0;       // of `cuts`, those of prefer's second search (faces and vertices only)
+  std::vector<SearchStage> stages;   // in the order they ran
   bool found() const { return !parts.empty(); }
 };
 
