@@ -49,26 +49,35 @@ std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_ar
   return candidates;
 }
 
-double resting_area(const Mesh& mesh, const Vec3& direction) {
+double resting_area(const Mesh& mesh, const Vec3& direction) { return RestingAreaProbe(mesh)(direction); }
+
+RestingAreaProbe::RestingAreaProbe(const Mesh& mesh)
+    : mesh_(mesh), bed_margin_(1e-6 * std::max(bounding_box(mesh).diagonal(), 1e-9)), height_(mesh.n_vertices()) {}
+
+double RestingAreaProbe::operator()(const Vec3& direction) {
   const Vec3 d = direction.normalized();
   double lowest = std::numeric_limits<double>::infinity();
-  for (auto v : mesh.vertices()) lowest = std::min(lowest, d.dot(mesh.point(v)));
-  const double bed = lowest + 1e-6 * std::max(bounding_box(mesh).diagonal(), 1e-9);
+  for (auto v : mesh_.vertices()) {
+    const double h = d.dot(mesh_.point(v));
+    height_[static_cast<std::size_t>(v.idx())] = h;
+    lowest = std::min(lowest, h);
+  }
+  const double bed = lowest + bed_margin_;
   // A face on the bed has every corner that low, so only the faces around the points that low are
   // looked at (a part stands on a few of its thousands of faces); summed in face order.
   std::vector<int> on_bed;
-  for (auto v : mesh.vertices()) {
-    if (d.dot(mesh.point(v)) > bed) continue;
-    for (auto f : mesh.vf_range(v)) {
+  for (auto v : mesh_.vertices()) {
+    if (height_[static_cast<std::size_t>(v.idx())] > bed) continue;
+    for (auto f : mesh_.vf_range(v)) {
       bool low = true;
-      for (auto w : mesh.fv_range(f)) low = low && d.dot(mesh.point(w)) <= bed;
+      for (auto w : mesh_.fv_range(f)) low = low && height_[static_cast<std::size_t>(w.idx())] <= bed;
       if (low) on_bed.push_back(f.idx());
     }
   }
   std::sort(on_bed.begin(), on_bed.end());
   on_bed.erase(std::unique(on_bed.begin(), on_bed.end()), on_bed.end());
   double total = 0.0;
-  for (int f : on_bed) total += face_area(mesh, Mesh::FaceHandle(f));
+  for (int f : on_bed) total += face_area(mesh_, Mesh::FaceHandle(f));
   return total;
 }
 

@@ -21,4 +21,17 @@ std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_ar
 // diagonal): what the part rests on when built that way; 0 on a point or an edge.
 double resting_area(const Mesh& mesh, const Vec3& direction);
 
+// resting_area of one mesh along many directions (a part choosing what to stand on tries each of its
+// flat regions): the mesh's scale is measured once, and each direction's heights once.
+class RestingAreaProbe {
+ public:
+  explicit RestingAreaProbe(const Mesh& mesh);
+  double operator()(const Vec3& direction);
+
+ private:
+  const Mesh& mesh_;
+  double bed_margin_;
+  std::vector<double> height_;  // per vertex, along the direction asked last
+};
+
 }  // namespace splitprint::core

@@ -486,7 +486,7 @@ TEST(Partition, TheProgressCallbackCancels) {
 }
 
 TEST(PostProcess, RestingAreaIsEveryFaceOnTheBedSummedInOrder) {
-  // For a CAD part's flat regions and for tilted directions: the faces with every corner within
+  // For a CAD part's flat regions and for tilted directions, alone and through one probe: the faces with every corner within
   // the tolerance of the lowest point, their areas summed in face order, to the last bit.
   const Mesh part = load_mesh(test::shared_path("models/cad/casting.obj")).mesh;
   const double eps = 1e-6 * bounding_box(part).diagonal();
@@ -495,6 +495,7 @@ TEST(PostProcess, RestingAreaIsEveryFaceOnTheBedSummedInOrder) {
   directions.resize(std::min<std::size_t>(directions.size(), 40));
   for (const Vec3& tilted : {Vec3(0.3, -0.2, 1.0), Vec3(1, 1, 1), Vec3(-0.7, 0.1, -0.2)}) directions.push_back(tilted);
   int flat = 0;
+  RestingAreaProbe probe(part);  // one probe asked every direction in turn: the same, bit for bit
   for (const Vec3& direction : directions) {
     const Vec3 d = direction.normalized();
     double lowest = std::numeric_limits<double>::infinity();
@@ -506,6 +507,7 @@ TEST(PostProcess, RestingAreaIsEveryFaceOnTheBedSummedInOrder) {
       if (on_bed) every += face_area(part, f);
     }
     EXPECT_EQ(resting_area(part, direction), every);
+    EXPECT_EQ(probe(direction), every);
     flat += every > 0.0;
   }
   EXPECT_GT(flat, 5);

@@ -445,10 +445,11 @@ bool retract_once(std::vector<NodePtr>& leaves, const SearchSettings& settings, 
 // edge: a slicer gets no first layer there. Among the part's flat regions larger than what it rests
 // on now, the largest that it prints from (and fits) becomes its direction.
 NodePtr settle_on_broadest_base(const NodePtr& leaf, const SearchSettings& settings) {
-  const double current = resting_area(leaf->mesh, *leaf->build_direction);
+  RestingAreaProbe resting_area_along(leaf->mesh);
+  const double current = resting_area_along(*leaf->build_direction);
   for (const RestingCandidate& region : resting_candidates(leaf->mesh, current)) {
     if (region.area <= current) break;
-    if (resting_area(leaf->mesh, region.direction) <= current) continue;  // not the lowest along it
+    if (resting_area_along(region.direction) <= current) continue;  // not the lowest along it
     if (!printable_from(leaf->mesh, region.direction, settings)) continue;
     auto settled = std::make_shared<Node>(*leaf);
     settled->build_direction = region.direction;
