@@ -161,18 +161,29 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
     }
   }
   for (std::size_t g = own.size(); g < groups.size() && unions < kMaxUnionsTried; ++g) {
+    // Group g's unions with the groups before it: what one adds comes after g, so none depends on
+    // another's outcome; they are tried side by side and taken in order.
+    std::vector<std::size_t> partners;
     for (std::size_t h = 0; h < g && unions < kMaxUnionsTried; ++h) {
       const LeafSet a = groups[g], b = groups[h];
       const LeafSet set = a | b;
       // Never the whole input piece again (see merge_once in search.cpp).
       if ((a & b) != 0 || (around[g] & b) == 0 || set == all || !tried.insert(set).second) continue;
       ++unions;
-      const std::vector<Vec3> hints{*nodes[g]->build_direction, *nodes[h]->build_direction};
-      if (NodePtr merged = unite(set, hints)) {
-        groups.push_back(set);
-        around.push_back((around[g] | around[h]) & ~set);
-        nodes.push_back(std::move(merged));
-      }
+      partners.push_back(h);
+    }
+    std::vector<NodePtr> merged(partners.size());
+    for_each_index(settings.ctx.pool, partners.size(), [&](std::size_t k) {
+      const std::size_t h = partners[k];
+      merged[k] = unite(groups[g] | groups[h], {*nodes[g]->build_direction, *nodes[h]->build_direction});
+    });
+    for (std::size_t k = 0; k < partners.size(); ++k) {
+      if (!merged[k]) continue;
+      const std::size_t h = partners[k];
+      const LeafSet set = groups[g] | groups[h];
+      groups.push_back(set);
+      around.push_back((around[g] | around[h]) & ~set);
+      nodes.push_back(std::move(merged[k]));
     }
   }
   if (groups.size() == own.size()) return;  // nothing merges
