@@ -486,8 +486,9 @@ TEST(Partition, TheProgressCallbackCancels) {
 }
 
 TEST(PostProcess, RestingAreaIsEveryFaceOnTheBedSummedInOrder) {
-  // For a CAD part's flat regions and for tilted directions, alone and through one probe: the faces with every corner within
-  // the tolerance of the lowest point, their areas summed in face order, to the last bit.
+  // For a CAD part's flat regions and for tilted directions, alone and through one probe: the faces
+  // with every corner within the tolerance of the lowest point, their areas summed in face order,
+  // to the last bit.
   const Mesh part = load_mesh(test::shared_path("models/cad/casting.obj")).mesh;
   const double eps = 1e-6 * bounding_box(part).diagonal();
   std::vector<Vec3> directions;

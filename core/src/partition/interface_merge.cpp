@@ -135,56 +135,48 @@ void merge_within(std::vector<NodePtr>& leaves, const std::vector<std::size_t>& 
   }
   std::unordered_set<LeafSet> tried;
   int unions = 0;
-  // The pairs of leaves come first and do not depend on each other's outcome, so they are tried
-  // side by side; what they add is taken in the order the loop below would have found it.
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;
-  for (std::size_t g = 1; g < own.size() && static_cast<int>(pairs.size()) < kMaxUnionsTried; ++g) {
-    for (std::size_t h = 0; h < g && static_cast<int>(pairs.size()) < kMaxUnionsTried; ++h) {
+  // Unions that do not depend on each other's outcome, tried side by side; what they add is taken
+  // in their order, as one-by-one tries would have found it.
+  using Pair = std::pair<std::size_t, std::size_t>;
+  auto unite_in_order = [&](const std::vector<Pair>& pairs) {
+    std::vector<NodePtr> merged(pairs.size());
+    for_each_index(settings.ctx.pool, pairs.size(), [&](std::size_t k) {
+      const auto [g, h] = pairs[k];
+      merged[k] = unite(groups[g] | groups[h], {*nodes[g]->build_direction, *nodes[h]->build_direction});
+    });
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      if (!merged[k]) continue;
+      const auto [g, h] = pairs[k];
+      const LeafSet set = groups[g] | groups[h];
+      groups.push_back(set);
+      around.push_back((around[g] | around[h]) & ~set);
+      nodes.push_back(std::move(merged[k]));
+    }
+  };
+  // The pairs of leaves come first, all at once.
+  std::vector<Pair> pairs;
+  for (std::size_t g = 1; g < own.size() && unions < kMaxUnionsTried; ++g) {
+    for (std::size_t h = 0; h < g && unions < kMaxUnionsTried; ++h) {
       const LeafSet set = groups[g] | groups[h];
       if ((around[g] & groups[h]) == 0 || set == all) continue;
+      tried.insert(set);
+      ++unions;
       pairs.emplace_back(g, h);
     }
   }
-  std::vector<NodePtr> paired(pairs.size());
-  for_each_index(settings.ctx.pool, pairs.size(), [&](std::size_t k) {
-    const auto [g, h] = pairs[k];
-    paired[k] = unite(groups[g] | groups[h], {*nodes[g]->build_direction, *nodes[h]->build_direction});
-  });
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const auto [g, h] = pairs[k];
-    tried.insert(groups[g] | groups[h]);
-    ++unions;
-    if (paired[k]) {
-      groups.push_back(groups[g] | groups[h]);
-      around.push_back((around[g] | around[h]) & ~(groups[g] | groups[h]));
-      nodes.push_back(std::move(paired[k]));
-    }
-  }
+  unite_in_order(pairs);
+  // Then each new group with the groups before it: what one adds comes after the group.
   for (std::size_t g = own.size(); g < groups.size() && unions < kMaxUnionsTried; ++g) {
-    // Group g's unions with the groups before it: what one adds comes after g, so none depends on
-    // another's outcome; they are tried side by side and taken in order.
-    std::vector<std::size_t> partners;
+    pairs.clear();
     for (std::size_t h = 0; h < g && unions < kMaxUnionsTried; ++h) {
       const LeafSet a = groups[g], b = groups[h];
       const LeafSet set = a | b;
       // Never the whole input piece again (see merge_once in search.cpp).
       if ((a & b) != 0 || (around[g] & b) == 0 || set == all || !tried.insert(set).second) continue;
       ++unions;
-      partners.push_back(h);
+      pairs.emplace_back(g, h);
     }
-    std::vector<NodePtr> merged(partners.size());
-    for_each_index(settings.ctx.pool, partners.size(), [&](std::size_t k) {
-      const std::size_t h = partners[k];
-      merged[k] = unite(groups[g] | groups[h], {*nodes[g]->build_direction, *nodes[h]->build_direction});
-    });
-    for (std::size_t k = 0; k < partners.size(); ++k) {
-      if (!merged[k]) continue;
-      const std::size_t h = partners[k];
-      const LeafSet set = groups[g] | groups[h];
-      groups.push_back(set);
-      around.push_back((around[g] | around[h]) & ~set);
-      nodes.push_back(std::move(merged[k]));
-    }
+    unite_in_order(pairs);
   }
   if (groups.size() == own.size()) return;  // nothing merges
 
