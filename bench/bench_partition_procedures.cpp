@@ -1,8 +1,9 @@
 // The procedures of the partitioner (§4.1-§4.3) on the paper's shared models scaled to 150 mm:
 // voxelisation at 100 voxels along the longest side, tip detection (voxelisation included), one tip
 // extraction (Algorithm 2: 30 cap samples + 5×5 refinements), T-junction detection (voxelisation
-// included), and one base extraction (Algorithm 1 with the union of its sub-parts) from the cap of
-// a cut, the bases the search meets most on curved models. The paper reports 3-7 s for its
+// included), and, on the piece above a cut, the usable bases and one base extraction (Algorithm 1
+// with the union of its sub-parts) from the cut's cap, the bases the search meets most on curved
+// models. The paper reports 3-7 s for its
 // voxelisation and tip detection per model.
 // Run: build-*/bench/bench_partition_procedures [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
@@ -17,6 +18,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <optional>
 #include <string>
 
 namespace {
@@ -86,20 +88,43 @@ void BM_DetectTJunctions(benchmark::State& state, const std::string& relative) {
   state.counters["junctions"] = static_cast<double>(junctions);
 }
 
-// The larger piece above a horizontal cut at 40 % of the model's height, and its largest usable
-// base (the cut's cap).
-void BM_ExtractBase(benchmark::State& state, const std::string& relative) {
-  const Mesh& mesh = model(relative);
+// The largest piece above a horizontal cut at 40 % of the model's height: a piece as the search
+// makes them (its vertices in the cut's order, a cap among its faces). Empty if nothing is above.
+std::optional<Mesh> piece_above_cut(const Mesh& mesh) {
   const auto box = splitprint::core::bounding_box(mesh);
   const double height = box.min.z() + 0.4 * box.extent().z();
   auto cut = splitprint::core::plane_cut(mesh, splitprint::core::Plane{splitprint::core::Vec3::UnitZ(), height});
-  if (cut.above.empty()) {
+  if (cut.above.empty()) return std::nullopt;
+  return *std::max_element(cut.above.begin(), cut.above.end(), [](const Mesh& a, const Mesh& b) {
+    return a.n_faces() < b.n_faces();
+  });
+}
+
+// Every planar region of a cut piece judged as a possible bed (§4.1's candidate bases): the search
+// asks this of every piece it cuts.
+void BM_UsableBases(benchmark::State& state, const std::string& relative) {
+  const std::optional<Mesh> piece = piece_above_cut(model(relative));
+  if (!piece) {
     state.SkipWithError("the cut left nothing above");
     return;
   }
-  const Mesh& piece = *std::max_element(cut.above.begin(), cut.above.end(), [](const Mesh& a, const Mesh& b) {
-    return a.n_faces() < b.n_faces();
-  });
+  std::size_t bases = 0;
+  for (auto _ : state) {
+    bases = partition::usable_bases(*piece, context()).size();
+    benchmark::DoNotOptimize(bases);
+  }
+  label(state, *piece);
+  state.counters["bases"] = static_cast<double>(bases);
+}
+
+// The piece above the cut and its largest usable base (the cut's cap).
+void BM_ExtractBase(benchmark::State& state, const std::string& relative) {
+  const std::optional<Mesh> cut_piece = piece_above_cut(model(relative));
+  if (!cut_piece) {
+    state.SkipWithError("the cut left nothing above");
+    return;
+  }
+  const Mesh& piece = *cut_piece;
   const auto bases = partition::usable_bases(piece, context());
   if (bases.empty()) {
     state.SkipWithError("no usable base");
@@ -126,6 +151,8 @@ void register_all() {
     benchmark::RegisterBenchmark(("extract_tip/" + std::string(name)).c_str(), BM_ExtractTip, relative)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("detect_t_junctions/" + std::string(name)).c_str(), BM_DetectTJunctions, relative)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("usable_bases/" + std::string(name)).c_str(), BM_UsableBases, relative)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("extract_base/" + std::string(name)).c_str(), BM_ExtractBase, relative)
         ->Unit(benchmark::kMillisecond);

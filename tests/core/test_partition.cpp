@@ -70,6 +70,33 @@ TEST(CandidateBases, DropsRegionsWithTheModelBelowThem) {
   EXPECT_EQ(region_at(bases, {-1, 0, 0}, {10, 5, 5}), nullptr);   // stem side
 }
 
+TEST(CandidateBases, RegionsSumTheMeshsOwnFaceAreasAndNormalsInFaceOrder) {
+  // The search's bases decide its cuts, so a region's area and normal must be exactly what
+  // face_area and face_unit_normal give, summed over its faces in order (octopus cut at its middle:
+  // the cut's cap and the caps of the arms).
+  Mesh octopus = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  scale_uniform(octopus, 150.0 / bounding_box(octopus).extent().maxCoeff());
+  const BoundingBox box = bounding_box(octopus);
+  const CutResult halves = plane_cut(octopus, Plane::through_point(Vec3::UnitZ(), 0.5 * (box.min + box.max)));
+  int checked = 0;
+  for (const auto* side : {&halves.above, &halves.below}) {
+    for (const Mesh& piece : *side) {
+      for (const PlanarRegion& base : usable_bases(piece, context(150, 150))) {
+        double area = 0.0;
+        Vec3 weighted = Vec3::Zero();
+        for (auto f : base.faces) {
+          area += face_area(piece, f);
+          weighted += face_area(piece, f) * face_unit_normal(piece, f);
+        }
+        EXPECT_EQ(base.area, area);
+        EXPECT_EQ(base.normal, Vec3(weighted.normalized()));
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 2);
+}
+
 TEST(CandidateBases, RandomisedOrderFavoursLargeRegions) {
   // A long bar: its two 1×1 ends against four 1×50 sides. Over many seeds an end comes first rarely.
   const Mesh bar = box(1, 1, 50);

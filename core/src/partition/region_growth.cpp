@@ -105,10 +105,22 @@ class FaceQueue {
 }  // namespace
 
 std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext& ctx) {
-  const std::size_t nf = part.n_faces();
-  std::vector<Vec3> normal(nf);
-  for (auto f : part.faces()) normal[f.idx()] = face_unit_normal(part, f);
-
+  // Flat arrays, not OpenMesh's circulators: the search asks this of every piece it cuts.
+  const FaceGraph graph(part);
+  const std::size_t nf = graph.corners.size();
+  auto point = [&](int v) -> const Vec3& { return graph.points[static_cast<std::size_t>(v)]; };
+  std::vector<Vec3> normal(nf, Vec3::Zero());
+  std::vector<double> area(nf, 0.0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const auto& c = graph.corners[f];
+    if (c[0] < 0) continue;
+    // From the corners in the order face_unit_normal and face_area take them (the halfedge's from
+    // vertex first), so that every bit agrees with them.
+    const Vec3 n = (point(c[0]) - point(c[2])).cross(point(c[1]) - point(c[2]));
+    const double len = n.norm();
+    if (len > 0.0) normal[f] = n / len;
+    area[f] = 0.5 * len;
+  }
   // Every face is in one region, most of them in a region of their own: the regions are kept flat
   // (faces in region order, one span each) and become PlanarRegions only when usable.
   struct Region {
@@ -120,30 +132,31 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
   std::vector<Region> regions;
   std::vector<Mesh::FaceHandle> region_faces;
   region_faces.reserve(nf);
-  std::vector<Mesh::FaceHandle> stack;
-  for (auto f0 : part.faces()) {
-    if (region_of[f0.idx()] >= 0 || normal[f0.idx()].isZero()) continue;
+  std::vector<int> stack;
+  for (std::size_t f0 = 0; f0 < nf; ++f0) {
+    if (region_of[f0] >= 0 || normal[f0].isZero()) continue;
     const int id = static_cast<int>(regions.size());
     Region region{region_faces.size(), 0, Vec3::Zero(), 0.0, 0.0};
-    const Vec3 n0 = normal[f0.idx()];
+    const Vec3 n0 = normal[f0];
     Vec3 weighted = Vec3::Zero();
     Vec3 centroid_sum = Vec3::Zero();
-    region_of[f0.idx()] = id;
-    stack.assign(1, f0);
+    region_of[f0] = id;
+    stack.assign(1, static_cast<int>(f0));
     while (!stack.empty()) {
-      const auto f = stack.back();
+      const int f = stack.back();
       stack.pop_back();
-      region_faces.push_back(f);
-      const double a = face_area(part, f);
+      region_faces.emplace_back(f);
+      const auto fi = static_cast<std::size_t>(f);
+      const double a = area[fi];
       region.area += a;
-      weighted += a * normal[f.idx()];
-      Vec3 c = Vec3::Zero();
-      for (auto v : part.fv_range(f)) c += part.point(v);
-      centroid_sum += a * c / 3.0;
-      for (auto g : part.ff_range(f)) {
-        if (region_of[g.idx()] < 0 && normal[g.idx()].dot(n0) > kEqualNormalDot) {
-          region_of[g.idx()] = id;
-          stack.push_back(g);
+      weighted += a * normal[fi];
+      const auto& c = graph.corners[fi];
+      centroid_sum += a * (point(c[0]) + point(c[1]) + point(c[2])) / 3.0;
+      for (auto g : part.ff_range(Mesh::FaceHandle(f))) {
+        const auto gi = static_cast<std::size_t>(g.idx());
+        if (region_of[gi] < 0 && normal[gi].dot(n0) > kEqualNormalDot) {
+          region_of[gi] = id;
+          stack.push_back(g.idx());
         }
       }
     }
@@ -166,26 +179,27 @@ std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext&
                                                   region.end_face - region.first_face);
     const Vec3 d = -region.normal;
     const double bed = -region.offset;
-    bool usable = true;
-    for (auto f : faces) {
-      for (auto v : part.fv_range(f)) {
-        for (auto g : part.vf_range(v)) {
-          if (region_of[g.idx()] == static_cast<int>(id) || seen[g.idx()] == static_cast<int>(id)) continue;
-          seen[g.idx()] = static_cast<int>(id);
-          double top = -1e300;
-          for (auto w : part.fv_range(g)) {
-            const double h = d.dot(part.point(w)) - bed;
-            if (h < -eps) usable = false;
-            top = std::max(top, h);
+    const int own = static_cast<int>(id);
+    auto usable = [&] {
+      for (auto f : faces) {
+        for (int v : graph.corners[static_cast<std::size_t>(f.idx())]) {
+          for (int g : graph.faces_around(v)) {
+            const auto gi = static_cast<std::size_t>(g);
+            if (region_of[gi] == own || seen[gi] == own) continue;
+            seen[gi] = own;
+            double top = -1e300;
+            for (int w : graph.corners[gi]) {
+              const double h = d.dot(point(w)) - bed;
+              if (h < -eps) return false;
+              top = std::max(top, h);
+            }
+            if (top > band && normal[gi].dot(d) < min_dot) return false;
           }
-          if (top > band && normal[g.idx()].dot(d) < min_dot) usable = false;
-          if (!usable) break;
         }
-        if (!usable) break;
       }
-      if (!usable) break;
-    }
-    if (usable) bases.push_back({{faces.begin(), faces.end()}, region.normal, region.offset, region.area});
+      return true;
+    };
+    if (usable()) bases.push_back({{faces.begin(), faces.end()}, region.normal, region.offset, region.area});
   }
   return bases;
 }
