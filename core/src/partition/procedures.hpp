@@ -77,6 +77,15 @@ inline double point_triangle_distance_squared(const Vec3& p, const Vec3& a, cons
   return std::min({segment(a, b), segment(b, c), segment(c, a)});
 }
 
+// A lower bound on point_triangle_distance_squared, a fraction of its cost: the squared distance to
+// the triangle's bounding box. Searches for the nearest triangle skip those whose bound exceeds the
+// nearest so far by more than rounding (`(1 + 1e-9)` times it), which cannot be nearer.
+inline double triangle_box_distance_squared(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 low = a.cwiseMin(b).cwiseMin(c), high = a.cwiseMax(b).cwiseMax(c);
+  return (p - p.cwiseMax(low).cwiseMin(high)).squaredNorm();
+}
+constexpr double kNearerMargin = 1.0 + 1e-9;
+
 inline double distance_to_box(const Vec3& p, const BoundingBox& box) {
   return (p - p.cwiseMax(box.min).cwiseMin(box.max)).norm();
 }

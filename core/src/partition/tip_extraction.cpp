@@ -180,6 +180,7 @@ Mesh::FaceHandle closest_face(const Mesh& part, const Vec3& p) {
   double best_d2 = std::numeric_limits<double>::infinity();
   for (auto f : part.faces()) {
     const auto [a, b, c] = triangle_corners(part, f);
+    if (triangle_box_distance_squared(p, a, b, c) > kNearerMargin * best_d2) continue;  // cannot be nearer
     const double d2 = point_triangle_distance_squared(p, a, b, c);
     if (d2 < best_d2) {
       best_d2 = d2;

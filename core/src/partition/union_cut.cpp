@@ -46,11 +46,8 @@ double surface_distance_squared(const Vec3& p, const Mesh& mesh, double limit2) 
   double d2 = std::numeric_limits<double>::infinity();
   for (auto f : mesh.faces()) {
     const auto [a, b, c] = triangle_corners(mesh, f);
-    // A triangle whose box lies farther than the nearest so far (or the limit) cannot be nearer,
-    // with a margin for rounding: the box test is a fraction of the exact distance's cost.
-    const Vec3 low = a.cwiseMin(b).cwiseMin(c), high = a.cwiseMax(b).cwiseMax(c);
-    const double box2 = (p - p.cwiseMax(low).cwiseMin(high)).squaredNorm();
-    if (box2 > (1.0 + 1e-9) * std::min(d2, limit2)) continue;
+    // A triangle whose box lies farther than the nearest so far (or the limit) cannot be nearer.
+    if (triangle_box_distance_squared(p, a, b, c) > kNearerMargin * std::min(d2, limit2)) continue;
     d2 = std::min(d2, point_triangle_distance_squared(p, a, b, c));
   }
   return d2;
