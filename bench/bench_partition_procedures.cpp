@@ -3,8 +3,7 @@
 // extraction (Algorithm 2: 30 cap samples + 5×5 refinements), T-junction detection (voxelisation
 // included), and, on the piece above a cut, the usable bases and one base extraction (Algorithm 1
 // with the union of its sub-parts) from the cut's cap, the bases the search meets most on curved
-// models. The paper reports 3-7 s for its
-// voxelisation and tip detection per model.
+// models. The paper reports 3-7 s for its voxelisation and tip detection per model.
 // Run: build-*/bench/bench_partition_procedures [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
 
