@@ -144,11 +144,14 @@ TEST(ShellWalk, AWalkEndsAfterItsLargestDistance) {
 }
 
 TEST(ShellWalk, StampsUsedUpStartAfresh) {
-  // Every start takes the next block of stamps; after about 16.7 million starts they run out and
-  // every voxel is opened again. A walk after that sees what a fresh walk sees.
+  // Every start takes the next block of stamps; after 254 starts they run out and every voxel is
+  // opened again. Walks after that, several times over, see what a fresh walk sees.
   const VoxelGrid grid = solid_block(9);
   ShellWalk fresh(grid), worn(grid);
-  for (int i = 0; i < 16'800'000; ++i) worn.start({4, 4, 4});
+  for (int i = 0; i < 1000; ++i) {
+    worn.start({4, 4, 4});
+    for (int k = 1; k <= 3; ++k) worn.next_shell();
+  }
   fresh.start({1, 2, 3});
   worn.start({1, 2, 3});
   for (int k = 1; k <= 14; ++k) {

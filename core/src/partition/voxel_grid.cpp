@@ -192,7 +192,7 @@ VoxelCoord ShellWalk::unpad(std::size_t padded_index) const {
 
 void ShellWalk::start(const VoxelCoord& voxel) {
   if (base_ >= kOutside - 2 * kStampSpan) {  // stamps used up: open every inside voxel again
-    for (std::uint32_t& s : stamp_) s = s == kOutside ? kOutside : 0;
+    for (Stamp& s : stamp_) s = s == kOutside ? kOutside : 0;
     base_ = 0;
   }
   base_ += kStampSpan;
@@ -215,9 +215,9 @@ std::size_t ShellWalk::next_shell() {
   }
   // Local pointers and a preallocated output: the stores below could alias the vectors' members.
   next_.resize(shell_.size() * steps_.size());
-  std::uint32_t* const stamp = stamp_.data();
+  Stamp* const stamp = stamp_.data();
   std::uint32_t* out = next_.data();
-  const std::uint32_t reached = base_ + static_cast<std::uint32_t>(distance_);
+  const auto reached = static_cast<Stamp>(base_ + distance_);
   for (std::uint32_t v : shell_) {
     for (std::ptrdiff_t step : steps_) {
       const auto n = static_cast<std::uint32_t>(v + step);
@@ -234,11 +234,11 @@ std::size_t ShellWalk::next_shell() {
 const std::vector<std::size_t>& ShellWalk::shell_components() {
   if (labelled_distance_ == distance_) return sizes_;
   labelled_distance_ = distance_;
-  const std::uint32_t member = base_ + static_cast<std::uint32_t>(distance_);
-  const std::uint32_t labelled = base_ + kLabelled;
+  const auto member = static_cast<Stamp>(base_ + distance_);
+  const auto labelled = static_cast<Stamp>(base_ + kLabelled);
   // Every shell voxel is labelled once: the output is sized up front and filled through pointers.
   labelled_voxels_.resize(shell_.size());
-  std::uint32_t* const stamp = stamp_.data();
+  Stamp* const stamp = stamp_.data();
   std::uint32_t* const voxels = labelled_voxels_.data();
   std::size_t end = 0;
   component_start_.assign(1, 0);
@@ -280,10 +280,10 @@ Vec3 ShellWalk::component_mean(std::size_t index) const {
 int ShellWalk::reach_beyond(std::size_t index, int limit) {
   const std::size_t c = order_.at(index);
   if (probes_ == kProbes) {  // probe stamps used up: every voxel below base_ is open, so zero them
-    for (std::uint32_t& s : stamp_) s = s < base_ ? 0 : s;
+    for (Stamp& s : stamp_) s = s < base_ ? Stamp{0} : s;
     probes_ = 0;
   }
-  const std::uint32_t probe = base_ - 1 - probes_++;
+  const auto probe = static_cast<Stamp>(base_ - 1 - probes_++);
   queue_.assign(labelled_voxels_.begin() + static_cast<std::ptrdiff_t>(component_start_[c]),
                 labelled_voxels_.begin() + static_cast<std::ptrdiff_t>(component_start_[c + 1]));
   int depth = 0;
