@@ -81,10 +81,12 @@ double signed_volume(const Mesh& mesh) {
   return six_v / 6.0;
 }
 
-double face_area(const Mesh& mesh, Mesh::FaceHandle f) {
+Vec3 doubled_face_normal(const Mesh& mesh, Mesh::FaceHandle f) {
   const auto [a, b, c] = corners(mesh, f);
-  return 0.5 * (b - a).cross(c - a).norm();
+  return (b - a).cross(c - a);
 }
+
+double face_area(const Mesh& mesh, Mesh::FaceHandle f) { return 0.5 * doubled_face_normal(mesh, f).norm(); }
 
 double surface_area(const Mesh& mesh) {
   double area = 0.0;
@@ -93,8 +95,7 @@ double surface_area(const Mesh& mesh) {
 }
 
 Vec3 face_unit_normal(const Mesh& mesh, Mesh::FaceHandle f) {
-  const auto [a, b, c] = corners(mesh, f);
-  const Vec3 n = (b - a).cross(c - a);
+  const Vec3 n = doubled_face_normal(mesh, f);
   const double len = n.norm();
   return len > 0.0 ? Vec3(n / len) : Vec3::Zero();
 }

@@ -38,7 +38,7 @@ std::vector<Vec3> candidate_directions(const Mesh& mesh, const OrientationOption
     }
     candidates.push_back(d);
   };
-  for (const auto& region : resting_candidates(mesh, options.min_region_area_fraction * surface_area(mesh))) {
+  for (const auto& region : resting_candidates_by_share(mesh, options.min_region_area_fraction)) {
     add(region.direction);
   }
   // The sample's directions lie far apart from one another, so each is compared with the regions'

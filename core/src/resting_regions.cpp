@@ -12,16 +12,30 @@ namespace {
 // CAD tessellations are coplanar up to rounding, curved surfaces are not.
 const double kCoplanarCosine = std::cos(0.01 * std::numbers::pi / 180.0);
 
-}  // namespace
+// Each face's unit normal and area from one product of its edges (the bits face_unit_normal and
+// face_area give), and the areas summed in face order (surface_area's bits).
+struct FaceMeasures {
+  std::vector<Vec3> normal;
+  std::vector<double> area;
+  double total_area = 0.0;
+};
 
-std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_area) {
-  std::vector<Vec3> normal(mesh.n_faces(), Vec3::Zero());
-  std::vector<double> area(mesh.n_faces(), 0.0);
+FaceMeasures measure_faces(const Mesh& mesh) {
+  FaceMeasures faces{std::vector<Vec3>(mesh.n_faces(), Vec3::Zero()), std::vector<double>(mesh.n_faces(), 0.0), 0.0};
   for (auto f : mesh.faces()) {
-    normal[f.idx()] = face_unit_normal(mesh, f);
-    area[f.idx()] = face_area(mesh, f);
+    const Vec3 n = doubled_face_normal(mesh, f);
+    const double len = n.norm();
+    if (len > 0.0) faces.normal[f.idx()] = n / len;
+    faces.area[f.idx()] = 0.5 * len;
+    faces.total_area += faces.area[f.idx()];
   }
-  std::vector<bool> visited(mesh.n_faces(), false);
+  return faces;
+}
+
+std::vector<RestingCandidate> planar_regions(const Mesh& mesh, const FaceMeasures& faces, double min_area) {
+  const std::vector<Vec3>& normal = faces.normal;
+  const std::vector<double>& area = faces.area;
+  std::vector<char> visited(mesh.n_faces(), 0);
   std::vector<Mesh::FaceHandle> queue;
   std::vector<RestingCandidate> candidates;
   for (auto seed : mesh.faces()) {
@@ -30,14 +44,14 @@ std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_ar
     Vec3 normal_sum = Vec3::Zero();  // Σ area × unit normal
     double region_area = 0.0;
     queue.assign(1, seed);
-    visited[seed.idx()] = true;
+    visited[seed.idx()] = 1;
     for (std::size_t next = 0; next < queue.size(); ++next) {
       const auto f = queue[next];
       normal_sum += area[f.idx()] * normal[f.idx()];
       region_area += area[f.idx()];
       for (auto g : mesh.ff_range(f)) {
         if (visited[g.idx()] || normal[g.idx()].dot(seed_normal) < kCoplanarCosine) continue;
-        visited[g.idx()] = true;
+        visited[g.idx()] = 1;
         queue.push_back(g);
       }
     }
@@ -47,6 +61,17 @@ std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_ar
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const RestingCandidate& a, const RestingCandidate& b) { return a.area > b.area; });
   return candidates;
+}
+
+}  // namespace
+
+std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_area) {
+  return planar_regions(mesh, measure_faces(mesh), min_area);
+}
+
+std::vector<RestingCandidate> resting_candidates_by_share(const Mesh& mesh, double min_area_share) {
+  const FaceMeasures faces = measure_faces(mesh);
+  return planar_regions(mesh, faces, min_area_share * faces.total_area);
 }
 
 double resting_area(const Mesh& mesh, const Vec3& direction) { return RestingAreaProbe(mesh)(direction); }

@@ -16,6 +16,9 @@ struct RestingCandidate {
 // Inward normals of the planar regions (edge-connected faces whose normals agree to 0.01°) of at
 // least `min_area`, largest first. A region need not be the lowest part along its direction.
 std::vector<RestingCandidate> resting_candidates(const Mesh& mesh, double min_area);
+// The same with min_area = min_area_share × the mesh's surface_area, both from one pass over the
+// faces (the direction search asks this of every piece the partition search cuts).
+std::vector<RestingCandidate> resting_candidates_by_share(const Mesh& mesh, double min_area_share);
 
 // Area of the faces lying at the lowest height along `direction` (within 1e-6 of the bounding box
 // diagonal): what the part rests on when built that way; 0 on a point or an edge.

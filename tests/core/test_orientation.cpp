@@ -1,9 +1,12 @@
 #include <splitprint/core/orientation.hpp>
+#include <splitprint/core/validate.hpp>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "../../core/src/resting_regions.hpp"
+#include "paths.hpp"
 #include "shapes.hpp"
 
 using namespace splitprint;
@@ -39,5 +42,34 @@ TEST(Orientation, HollowBoxHasNoPrintableDirectionAndReportsTheLeastViolating) {
   for (const Vec3& d : {Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0)}) {
     const auto other = core::check_printable(h, core::bed_plane(h, d), 120);
     EXPECT_LE(r.report.weighted_violation_area, other.weighted_violation_area + 1e-9);
+  }
+}
+
+TEST(RestingCandidates, ByShareThresholdsOnTheSurfaceAreaToTheBit) {
+  // The direction search asks for regions of at least a share of the surface area; measuring both in
+  // one pass must give what the threshold on surface_area gives, region for region and bit for bit.
+  std::vector<core::Mesh> meshes{test::box(3, 2, 1)};
+  for (const auto& path : test::shared_models("paper")) meshes.push_back(core::load_mesh(path).mesh);
+  for (const auto& path : test::shared_models("cad")) meshes.push_back(core::load_mesh(path).mesh);
+  ASSERT_GT(meshes.size(), 10u);
+  for (const core::Mesh& mesh : meshes) {
+    for (double share : {0.0, 0.002, 0.05}) {
+      const auto by_share = core::resting_candidates_by_share(mesh, share);
+      const auto by_area = core::resting_candidates(mesh, share * core::surface_area(mesh));
+      ASSERT_EQ(by_share.size(), by_area.size()) << share;
+      for (std::size_t i = 0; i < by_share.size(); ++i) {
+        EXPECT_EQ(by_share[i].area, by_area[i].area);
+        EXPECT_EQ(by_share[i].direction, by_area[i].direction);
+      }
+    }
+  }
+}
+
+TEST(FaceMeasures, AreaAndUnitNormalAreMadeOfTheDoubledNormalBitForBit) {
+  const core::Mesh mesh = test::box(3, 2, 1);
+  for (auto f : mesh.faces()) {
+    const Vec3 n = core::doubled_face_normal(mesh, f);
+    EXPECT_EQ(core::face_area(mesh, f), 0.5 * n.norm());
+    EXPECT_EQ(core::face_unit_normal(mesh, f), Vec3(n / n.norm()));
   }
 }

@@ -58,6 +58,9 @@ double surface_area(const Mesh& mesh);
 double face_area(const Mesh& mesh, Mesh::FaceHandle f);
 // Unit normal from the vertex positions (meshes store none).
 Vec3 face_unit_normal(const Mesh& mesh, Mesh::FaceHandle f);
+// Twice the face's area times its unit normal: the cross product of its edges from its first
+// corner, which face_area and face_unit_normal are made of (one product where both are needed).
+Vec3 doubled_face_normal(const Mesh& mesh, Mesh::FaceHandle f);
 
 // Applies x -> R x + t to every vertex.
 void transform(Mesh& mesh, const Eigen::Matrix3d& rotation, const Vec3& translation);
