@@ -79,19 +79,33 @@ void OverhangScreen::sort_points_spatially(std::vector<int>& compact, const Vec3
     return x;
   };
   const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(1e-300));
-  std::vector<std::pair<std::uint64_t, int>> keyed(points_.size());
-  for (std::size_t i = 0; i < points_.size(); ++i) {
+  const std::size_t n = points_.size();
+  std::vector<std::uint32_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
     const Vec3 t = ((points_[i] - lo).cwiseQuotient(extent) * 1023.0).cwiseMax(0.0).cwiseMin(1023.0);
-    keyed[i] = {spread_bits(static_cast<std::uint64_t>(t.x())) | spread_bits(static_cast<std::uint64_t>(t.y())) << 1 |
-                    spread_bits(static_cast<std::uint64_t>(t.z())) << 2,
-                static_cast<int>(i)};
+    key[i] = static_cast<std::uint32_t>(spread_bits(static_cast<std::uint64_t>(t.x())) |
+                                        spread_bits(static_cast<std::uint64_t>(t.y())) << 1 |
+                                        spread_bits(static_cast<std::uint64_t>(t.z())) << 2);
   }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<int> place(points_.size());
-  std::vector<Vec3> sorted(points_.size());
-  for (std::size_t k = 0; k < keyed.size(); ++k) {
-    place[static_cast<std::size_t>(keyed[k].second)] = static_cast<int>(k);
-    sorted[k] = points_[static_cast<std::size_t>(keyed[k].second)];
+  // The 30-bit keys in order, ties by index: three stable counting sorts of ten bits each, lowest
+  // first (a comparison sort of the pairs was a third of the screen's construction).
+  constexpr int kDigitBits = 10;
+  constexpr std::uint32_t kDigitMask = (1u << kDigitBits) - 1;
+  std::vector<int> order(n), next(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<int>(i);
+  std::vector<int> start(std::size_t{kDigitMask} + 2);
+  for (int shift = 0; shift < 3 * kDigitBits; shift += kDigitBits) {
+    std::fill(start.begin(), start.end(), 0);
+    for (int i : order) ++start[(key[static_cast<std::size_t>(i)] >> shift & kDigitMask) + 1];
+    for (std::size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
+    for (int i : order) next[static_cast<std::size_t>(start[key[static_cast<std::size_t>(i)] >> shift & kDigitMask]++)] = i;
+    order.swap(next);
+  }
+  std::vector<int> place(n);
+  std::vector<Vec3> sorted(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    place[static_cast<std::size_t>(order[k])] = static_cast<int>(k);
+    sorted[k] = points_[static_cast<std::size_t>(order[k])];
   }
   points_ = std::move(sorted);
   for (int& c : compact) c = c < 0 ? c : place[static_cast<std::size_t>(c)];
