@@ -50,15 +50,20 @@ OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const Pr
     face.area = 0.5 * area2;
     faces_.push_back(face);
   }
-  // Chunks of consecutive vertices in that order, each with its box.
-  for (std::size_t first = 0; first < points_.size(); first += kChunkPoints) {
-    const std::size_t last = std::min(first + kChunkPoints, points_.size());
-    Vec3 chunk_lo = points_[first], chunk_hi = points_[first];
+  // Chunks of consecutive vertices in that order, and groups of consecutive chunks, each with its box.
+  auto box_of = [&](std::size_t first, std::size_t last) {
+    Vec3 box_lo = points_[first], box_hi = points_[first];
     for (std::size_t i = first; i < last; ++i) {
-      chunk_lo = chunk_lo.cwiseMin(points_[i]);
-      chunk_hi = chunk_hi.cwiseMax(points_[i]);
+      box_lo = box_lo.cwiseMin(points_[i]);
+      box_hi = box_hi.cwiseMax(points_[i]);
     }
-    chunks_.push_back({0.5 * (chunk_lo + chunk_hi), 0.5 * (chunk_hi - chunk_lo)});
+    return Chunk{0.5 * (box_lo + box_hi), 0.5 * (box_hi - box_lo)};
+  };
+  for (std::size_t first = 0; first < points_.size(); first += kChunkPoints) {
+    chunks_.push_back(box_of(first, std::min(first + kChunkPoints, points_.size())));
+  }
+  for (std::size_t first = 0; first < points_.size(); first += kChunkPoints * kGroupChunks) {
+    groups_.push_back(box_of(first, std::min(first + kChunkPoints * kGroupChunks, points_.size())));
   }
   // Rounding in a height grows with the coordinates' size, not the model's.
   const double magnitude = points_.empty() ? 0.0 : std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
@@ -113,24 +118,39 @@ void OverhangScreen::sort_points_spatially(std::vector<int>& compact, const Vec3
 
 double OverhangScreen::lowest_height(const Vec3& d) {
   if (points_.empty()) return std::numeric_limits<double>::infinity();
-  // Each chunk's box bounds its vertices from below; the chunk of the lowest bound holds a vertex
-  // near the lowest, and every chunk whose bound lies above that vertex can hold none lower. The
+  // Each box bounds its vertices from below; the lowest bound's group and chunk hold a vertex near
+  // the lowest, and every group or chunk whose bound lies above that vertex can hold none lower. The
   // margin covers rounding in the bounds, so the minimum is the one a pass over every vertex finds.
+  // Groups of chunks spare most chunks' bounds: few groups reach down to the lowest vertex.
   const Vec3 spread = d.cwiseAbs();
-  floors_.resize(chunks_.size());
-  std::size_t lowest_chunk = 0;
-  for (std::size_t c = 0; c < chunks_.size(); ++c) {
-    floors_[c] = d.dot(chunks_[c].centre) - spread.dot(chunks_[c].half_extent) - chunk_margin_;
-    if (floors_[c] < floors_[lowest_chunk]) lowest_chunk = c;
-  }
+  auto floor_of = [&](const Chunk& box) { return d.dot(box.centre) - spread.dot(box.half_extent) - chunk_margin_; };
   auto scan = [&](std::size_t c, double lowest) {
     const std::size_t last = std::min((c + 1) * kChunkPoints, points_.size());
     for (std::size_t i = c * kChunkPoints; i < last; ++i) lowest = std::min(lowest, d.dot(points_[i]));
     return lowest;
   };
+  group_floors_.resize(groups_.size());
+  std::size_t lowest_group = 0;
+  for (std::size_t g = 0; g < groups_.size(); ++g) {
+    group_floors_[g] = floor_of(groups_[g]);
+    if (group_floors_[g] < group_floors_[lowest_group]) lowest_group = g;
+  }
+  auto chunks_end = [&](std::size_t g) { return std::min((g + 1) * kGroupChunks, chunks_.size()); };
+  std::size_t lowest_chunk = lowest_group * kGroupChunks;
+  double lowest_floor = floor_of(chunks_[lowest_chunk]);
+  for (std::size_t c = lowest_chunk + 1; c < chunks_end(lowest_group); ++c) {
+    const double f = floor_of(chunks_[c]);
+    if (f < lowest_floor) {
+      lowest_floor = f;
+      lowest_chunk = c;
+    }
+  }
   double lowest = scan(lowest_chunk, std::numeric_limits<double>::infinity());
-  for (std::size_t c = 0; c < chunks_.size(); ++c) {
-    if (c != lowest_chunk && floors_[c] <= lowest) lowest = scan(c, lowest);
+  for (std::size_t g = 0; g < groups_.size(); ++g) {
+    if (group_floors_[g] > lowest) continue;
+    for (std::size_t c = g * kGroupChunks; c < chunks_end(g); ++c) {
+      if (c != lowest_chunk && floor_of(chunks_[c]) <= lowest) lowest = scan(c, lowest);
+    }
   }
   return lowest;
 }

@@ -38,6 +38,7 @@ class OverhangScreen {
     Vec3 half_extent;
   };
   static constexpr std::size_t kChunkPoints = 32;
+  static constexpr std::size_t kGroupChunks = 16;
   double lower_bound(const Vec3& d, bool stop_early);
   // Reorders points_ so that chunks of consecutive points are small boxes; compact maps the mesh's
   // vertices to their new places.
@@ -46,8 +47,9 @@ class OverhangScreen {
   std::vector<Vec3> points_;
   std::vector<Face> faces_;
   std::vector<Chunk> chunks_;  // points_[k * kChunkPoints, (k + 1) * kChunkPoints) lie in chunks_[k]
+  std::vector<Chunk> groups_;  // and chunks_[g * kGroupChunks, (g + 1) * kGroupChunks) in groups_[g]
   double chunk_margin_ = 0.0;
-  std::vector<double> floors_;  // per chunk, for the direction screened
+  std::vector<double> group_floors_;  // per group, for the direction screened
   double cos_limit_ = 0.0;
   double judged_above_ = 0.0;  // a face with a corner this far above the bed is judged
   double allowed_ = 0.0;       // check_printable's allowed weighted area; 0 means strict

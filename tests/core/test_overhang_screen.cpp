@@ -54,7 +54,7 @@ TEST(OverhangScreen, NeverRulesOutWhatTheCheckPassesOnRealModels) {
 }
 
 TEST(OverhangScreen, LowestHeightIsTheLowestVertexInEveryDirection) {
-  // The screen skips chunks of vertices whose box lies above the last direction's lowest vertex:
+  // The screen skips groups and chunks of vertices whose box lies above the lowest vertex so far:
   // the minimum must still be exact, for directions far apart (the last one's vertex no help) and
   // close together (the same vertex or a neighbour's).
   for (const char* model : {"models/paper/fertility.obj", "models/paper/octopus.obj", "models/cad/bracket.stl"}) {
