@@ -10,10 +10,11 @@ namespace {
 
 using Triangles = std::vector<std::array<int, 3>>;
 
-// Halfedge h = 3*t + k runs from corner k to corner k+1 of triangle t.
+// Halfedge h = 3*t + k runs from corner k to corner k+1 of triangle t. (One remainder each: the
+// walks around a vertex chain prev_halfedge through loads, and a second division lengthened it.)
 int from_vertex(const Triangles& tris, int h) { return tris[h / 3][h % 3]; }
-int prev_halfedge(int h) { return h - h % 3 + (h % 3 + 2) % 3; }
-int next_halfedge(int h) { return h - h % 3 + (h % 3 + 1) % 3; }
+int prev_halfedge(int h) { return h % 3 == 0 ? h + 2 : h - 1; }
+int next_halfedge(int h) { return h % 3 == 2 ? h - 2 : h + 1; }
 
 // scratch.opposite[h] for every halfedge: `known`'s where it has one (if given), the others found
 // through a per-vertex list of the outgoing halfedges still unpaired.
