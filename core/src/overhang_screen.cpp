@@ -103,7 +103,9 @@ void OverhangScreen::sort_points_spatially(std::vector<int>& compact, const Vec3
     std::fill(start.begin(), start.end(), 0);
     for (int i : order) ++start[(key[static_cast<std::size_t>(i)] >> shift & kDigitMask) + 1];
     for (std::size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
-    for (int i : order) next[static_cast<std::size_t>(start[key[static_cast<std::size_t>(i)] >> shift & kDigitMask]++)] = i;
+    for (int i : order) {
+      next[static_cast<std::size_t>(start[key[static_cast<std::size_t>(i)] >> shift & kDigitMask]++)] = i;
+    }
     order.swap(next);
   }
   std::vector<int> place(n);

@@ -90,11 +90,12 @@ class ShellWalk {
 
  private:
   // One stamp per padded voxel holds all a walk asks of it (one array of two bytes a voxel: the walk
-  // is bound by memory access, and wider stamps were 8-11 % slower). Walk w owns the stamps from base_ = w * kStampSpan: base_ + k for a voxel reached at
-  // distance k, base_ + kLabelled once the component pass of its shell has labelled it. Everything at
-  // or above base_ is closed to the walk, so outside voxels hold the largest stamp. Each
-  // reach_beyond probe marks the voxels it crosses, which the walk has not reached, with a stamp of
-  // its own just below base_ and above every stamp of the walk before: they stay open to the walk.
+  // is bound by memory access, and four-byte stamps took up to 1.14× the time). Walk w owns the
+  // stamps from base_ = w * kStampSpan: base_ + k for a voxel reached at distance k, base_ +
+  // kLabelled once the component pass of its shell has labelled it. Everything at or above base_ is
+  // closed to the walk, so outside voxels hold the largest stamp. Each reach_beyond probe marks the
+  // voxels it crosses, which the walk has not reached, with a stamp of its own just below base_ and
+  // above every stamp of the walk before: they stay open to the walk.
   using Stamp = std::uint16_t;
   static constexpr Stamp kStampSpan = 256;
   static constexpr Stamp kLabelled = kMaxDistance + 1;
