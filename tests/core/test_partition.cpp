@@ -6,6 +6,7 @@
 #include "../../core/src/partition/union_cut.hpp"
 #include "../../core/src/resting_regions.hpp"
 #include "paths.hpp"
+#include "procedure_context.hpp"
 #include "shapes.hpp"
 #include "test_plane_cut_checks.hpp"
 
@@ -29,13 +30,7 @@ namespace {
 
 using test::box;
 using test::extruded_bitmap;
-
-ProcedureContext context(double theta, double size) {
-  ProcedureContext ctx;
-  ctx.theta_crit_deg = theta;
-  ctx.model_size = size;
-  return ctx;
-}
+using test::procedure_context;
 
 // The planar region whose outward normal is `normal` and which passes through `point`.
 const PlanarRegion* region_at(const std::vector<PlanarRegion>& regions, const Vec3& normal, const Vec3& point) {
@@ -48,7 +43,7 @@ const PlanarRegion* region_at(const std::vector<PlanarRegion>& regions, const Ve
 TEST(CandidateBases, EveryFaceOfABoxCanBeABase) {
   const Mesh cube = box(10, 20, 30);
   Rng rng(1);
-  const auto bases = candidate_bases(cube, context(150, 30), rng);
+  const auto bases = candidate_bases(cube, procedure_context(150, 30), rng);
   ASSERT_EQ(bases.size(), 6u);
   double total = 0.0;
   for (const auto& b : bases) {
@@ -62,7 +57,7 @@ TEST(CandidateBases, DropsRegionsWithTheModelBelowThem) {
   // A mushroom (a T on its stem): the cap's undersides and the stem's sides have material below.
   const Mesh t = extruded_bitmap({"###", " # "}, 10, 10);
   Rng rng(3);
-  const auto bases = candidate_bases(t, context(150, 30), rng);
+  const auto bases = candidate_bases(t, procedure_context(150, 30), rng);
   EXPECT_EQ(bases.size(), 6u);
   EXPECT_NE(region_at(bases, {0, 0, -1}, {15, 5, 0}), nullptr);   // stem bottom
   EXPECT_NE(region_at(bases, {0, 0, 1}, {15, 5, 20}), nullptr);   // cap top
@@ -81,7 +76,7 @@ TEST(CandidateBases, RegionsSumTheMeshsOwnFaceAreasAndNormalsInFaceOrder) {
   int checked = 0;
   for (const auto* side : {&halves.above, &halves.below}) {
     for (const Mesh& piece : *side) {
-      for (const PlanarRegion& base : usable_bases(piece, context(150, 150))) {
+      for (const PlanarRegion& base : usable_bases(piece, procedure_context(150, 150))) {
         double area = 0.0;
         Vec3 weighted = Vec3::Zero();
         for (auto f : base.faces) {
@@ -103,7 +98,7 @@ TEST(CandidateBases, RandomisedOrderFavoursLargeRegions) {
   int end_first = 0;
   for (int seed = 0; seed < 200; ++seed) {
     Rng rng(seed);
-    const auto bases = candidate_bases(bar, context(150, 50), rng);
+    const auto bases = candidate_bases(bar, procedure_context(150, 50), rng);
     ASSERT_EQ(bases.size(), 6u);
     if (bases.front().area < 2.0) ++end_first;
   }
@@ -113,10 +108,10 @@ TEST(CandidateBases, RandomisedOrderFavoursLargeRegions) {
 TEST(GrowPrintableRegion, ABoxIsPrintableFromItsBottom) {
   const Mesh cube = box(10, 10, 10);
   Rng rng(1);
-  const auto bases = candidate_bases(cube, context(135, 10), rng);
+  const auto bases = candidate_bases(cube, procedure_context(135, 10), rng);
   const PlanarRegion* bottom = region_at(bases, {0, 0, -1}, {5, 5, 0});
   ASSERT_NE(bottom, nullptr);
-  const Growth g = grow_printable_region(cube, bottom->faces, {0, 0, 1}, 0.0, context(135, 10));
+  const Growth g = grow_printable_region(cube, bottom->faces, {0, 0, 1}, 0.0, procedure_context(135, 10));
   EXPECT_TRUE(g.exhausted);
   EXPECT_NEAR(g.volume, 1000.0, 1e-6);
   EXPECT_NEAR(g.stop_height, 10.0, 1e-9);
@@ -125,10 +120,10 @@ TEST(GrowPrintableRegion, ABoxIsPrintableFromItsBottom) {
 TEST(GrowPrintableRegion, StopsAtTheMushroomCap) {
   const Mesh t = extruded_bitmap({"###", " # "}, 10, 10);
   Rng rng(1);
-  const auto bases = candidate_bases(t, context(150, 30), rng);
+  const auto bases = candidate_bases(t, procedure_context(150, 30), rng);
   const PlanarRegion* stem = region_at(bases, {0, 0, -1}, {15, 5, 0});
   ASSERT_NE(stem, nullptr);
-  const Growth g = grow_printable_region(t, stem->faces, {0, 0, 1}, 0.0, context(150, 30));
+  const Growth g = grow_printable_region(t, stem->faces, {0, 0, 1}, 0.0, procedure_context(150, 30));
   EXPECT_FALSE(g.exhausted);
   EXPECT_NEAR(g.stop_height, 10.0, 1e-9);
   ASSERT_TRUE(g.limiting_face.has_value());  // a cap underside, or a cap corner (unsupported minimum)
@@ -140,7 +135,7 @@ TEST(GrowPrintableRegion, StopsAtTheUnsupportedApexOfADownwardTip) {
   // A cone standing on its apex above a bed at z = -1: the apex is an unsupported local minimum even
   // though its faces are within θcrit = 170°. Upside down, from its flat top, it prints whole.
   const Mesh cone = test::downward_cone(5, 20, 24);
-  const ProcedureContext ctx = context(170, 20);
+  const ProcedureContext ctx = procedure_context(170, 20);
   std::vector<Mesh::FaceHandle> top, side;
   for (auto f : cone.faces()) (face_unit_normal(cone, f).z() > 0.99 ? top : side).push_back(f);
   ASSERT_FALSE(top.empty());
@@ -155,7 +150,7 @@ TEST(GrowPrintableRegion, StopsAtTheUnsupportedApexOfADownwardTip) {
 // it; nullopt when there is no such candidate base or nothing to extract.
 std::optional<CutProposal> extract_from_bottom(const Mesh& mesh, const Vec3& point) {
   Rng rng(1);
-  const ProcedureContext ctx = context(150, 30);
+  const ProcedureContext ctx = procedure_context(150, 30);
   const auto bases = candidate_bases(mesh, ctx, rng);
   const PlanarRegion* base = region_at(bases, {0, 0, -1}, point);
   if (base == nullptr) return std::nullopt;
@@ -223,7 +218,7 @@ TEST(ExtractBase, UnionsOnTheCapsOfASharedModelPrintAndTileThePiece) {
   // prints from its base, hold the largest sub-part, and with the rest make up the piece.
   Mesh octopus = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
   scale_uniform(octopus, 150.0 / bounding_box(octopus).extent().maxCoeff());
-  const ProcedureContext ctx = context(150, 150);
+  const ProcedureContext ctx = procedure_context(150, 150);
   const BoundingBox box = bounding_box(octopus);
   const Vec3 centre = 0.5 * (box.min + box.max);
   int unions = 0;
@@ -548,7 +543,7 @@ TEST(PostProcess, APartOnACornerIsStoodOnItsBroadestFace) {
   const Vec3 corner_down = Vec3(1, 1, 1).normalized();  // its lowest faces lean 54.7° out: fine at 135°
   leaf->build_direction = corner_down;
   SearchSettings settings;
-  settings.ctx = context(135, 20);
+  settings.ctx = procedure_context(135, 20);
   ASSERT_TRUE(check_printable(leaf->mesh, bed_plane(leaf->mesh, corner_down), 135).printable);
   EXPECT_DOUBLE_EQ(resting_area(leaf->mesh, corner_down), 0.0);
   int cuts = 0;
@@ -569,7 +564,7 @@ struct GammaCuts {
 GammaCuts gamma_cuts() {
   GammaCuts g;
   g.gamma = extruded_bitmap({"  #", "###", "#  "}, 10, 10);
-  g.settings.ctx = context(150, 30);
+  g.settings.ctx = procedure_context(150, 30);
   auto root = std::make_shared<Node>();
   root->mesh = g.gamma;
   auto child = [&](Mesh mesh, const NodePtr& parent, const Plane& cut, int cut_id, std::optional<Vec3> direction) {
@@ -672,7 +667,7 @@ Mesh i_beam() { return extruded_bitmap({"###", " # ", "###"}, 20, 240); }
 
 SearchSettings strict_settings(double theta, const Mesh& model, int budget) {
   SearchSettings settings;
-  settings.ctx = context(theta, bounding_box(model).longest_side());
+  settings.ctx = procedure_context(theta, bounding_box(model).longest_side());
   settings.ctx.tolerance.length_scale = bounding_box(model).diagonal();
   settings.params = table1_parameters(theta, budget);
   return settings;

@@ -5,6 +5,7 @@
 #include "../../core/src/partition/task_pool.hpp"
 #include "../../core/src/partition/voxel_grid.hpp"
 #include "paths.hpp"
+#include "procedure_context.hpp"
 #include "shapes.hpp"
 
 #include <splitprint/core/errors.hpp>
@@ -27,13 +28,7 @@ namespace {
 
 using test::box;
 using test::downward_cone;
-
-ProcedureContext context(double theta, double size) {
-  ProcedureContext ctx;
-  ctx.theta_crit_deg = theta;
-  ctx.model_size = size;
-  return ctx;
-}
+using test::procedure_context;
 
 double voxel_volume(const Mesh& mesh, int resolution) {
   const VoxelGrid grid = voxelise(mesh, resolution);
@@ -172,14 +167,14 @@ std::optional<Tip> tip_near(const std::vector<Tip>& tips, const Vec3& point, con
 
 TEST(Tips, DownwardConeApexPointsDown) {
   const Mesh m = downward_cone(10, 30, 48);
-  const auto tip = tip_near(detect_tips(m, context(150, 30)), Vec3::Zero(), -Vec3::UnitZ());
+  const auto tip = tip_near(detect_tips(m, procedure_context(150, 30)), Vec3::Zero(), -Vec3::UnitZ());
   ASSERT_TRUE(tip);
   EXPECT_LT(tip->position.norm(), 0.15 * 30);
 }
 
 TEST(Tips, UpwardSpikeApexPointsUp) {
   const Mesh m = test::upward_cone(10, 30, 48);
-  const auto tip = tip_near(detect_tips(m, context(150, 30)), Vec3(0, 0, 30), Vec3::UnitZ());
+  const auto tip = tip_near(detect_tips(m, procedure_context(150, 30)), Vec3(0, 0, 30), Vec3::UnitZ());
   ASSERT_TRUE(tip);
   EXPECT_LT((tip->position - Vec3(0, 0, 30)).norm(), 0.15 * 30);
 }
@@ -188,7 +183,7 @@ TEST(Tips, BoxRespondsAtItsCornersOnly) {
   // A voxel inside a flat face sees 18 of its 27 template taps inside: response 1.44 < 1.6 at every
   // scale. Edges (2.4) are plateaus that the corners (3.04, the strongest) suppress.
   const Vec3 size(10, 20, 30);
-  const auto tips = detect_tips(box(size.x(), size.y(), size.z()), context(150, 30));
+  const auto tips = detect_tips(box(size.x(), size.y(), size.z()), procedure_context(150, 30));
   EXPECT_EQ(tips.size(), 8u);
   const double voxel = 0.3;
   for (const Tip& t : tips) {
@@ -203,7 +198,7 @@ TEST(Tips, BoxRespondsAtItsCornersOnly) {
 }
 
 TEST(Tips, BiconeHasTipsAtBothApexes) {
-  const auto tips = detect_tips(test::bicone(20, 8, 8, 48), context(150, 40));
+  const auto tips = detect_tips(test::bicone(20, 8, 8, 48), procedure_context(150, 40));
   const auto lower = tip_near(tips, Vec3::Zero(), -Vec3::UnitZ());
   const auto upper = tip_near(tips, Vec3(0, 0, 16), Vec3::UnitZ());
   ASSERT_TRUE(lower && upper);
@@ -215,7 +210,7 @@ TEST(TipExtraction, BiconeLowerHalfPrintsUpsideDown) {
   // The flat lower cone overhangs; printed upside down on a cut at the equator it needs no support.
   const Mesh m = test::bicone(20, 8, 8, 48);
   for (double theta : {135.0, 150.0}) {
-    const auto ctx = context(theta, 40);
+    const auto ctx = procedure_context(theta, 40);
     Rng rng(7);
     const auto tip = tip_near(detect_tips(m, ctx), Vec3::Zero(), -Vec3::UnitZ());
     ASSERT_TRUE(tip);
@@ -245,7 +240,7 @@ TEST(TipExtraction, TiltedBiconeFindsItsAxis) {
   const Eigen::Matrix3d rotation = Eigen::AngleAxisd(0.4, Vec3::UnitX()).toRotationMatrix();
   transform(m, rotation, Vec3::Zero());
   const Vec3 down_axis = rotation * -Vec3::UnitZ();
-  const auto ctx = context(150, 40);
+  const auto ctx = procedure_context(150, 40);
   Rng rng(3);
   const auto tip = tip_near(detect_tips(m, ctx), Vec3::Zero(), down_axis);
   ASSERT_TRUE(tip);
@@ -272,8 +267,8 @@ Mesh bar_on_thin_stem() {
 TEST(TJunctions, NoneInConvexSolids) {
   // Shells around points near a convex corner leave a small patch in the corner: it ends at once,
   // unlike a branch, and is not a junction.
-  EXPECT_TRUE(detect_t_junctions(box(10, 20, 30), context(150, 30)).empty());
-  EXPECT_TRUE(detect_t_junctions(test::bicone(20, 8, 8, 48), context(150, 40)).empty());
+  EXPECT_TRUE(detect_t_junctions(box(10, 20, 30), procedure_context(150, 30)).empty());
+  EXPECT_TRUE(detect_t_junctions(test::bicone(20, 8, 8, 48), procedure_context(150, 40)).empty());
 }
 
 TEST(TJunctions, ThreeEqualArmsAreNoJunction) {
@@ -281,11 +276,11 @@ TEST(TJunctions, ThreeEqualArmsAreNoJunction) {
   // components: no ratio of 3, as the paper's criterion intends (its junctions join a narrow
   // primitive to a wide one).
   const Mesh t = test::extruded_bitmap({"#######", "   #   ", "   #   ", "   #   "}, 10, 10);
-  EXPECT_TRUE(detect_t_junctions(t, context(150, 70)).empty());
+  EXPECT_TRUE(detect_t_junctions(t, procedure_context(150, 70)).empty());
 }
 
 TEST(TJunctions, ThinStemUnderAWideBar) {
-  const auto junctions = detect_t_junctions(bar_on_thin_stem(), context(150, 150));
+  const auto junctions = detect_t_junctions(bar_on_thin_stem(), procedure_context(150, 150));
   ASSERT_FALSE(junctions.empty());
   for (const TJunction& j : junctions) {
     // The narrow component lies across the stem below the joint, the wide one in the bar.
@@ -301,7 +296,7 @@ TEST(TJunctions, PlanesWalkedSideBySideFindTheSameJunctions) {
   // The octopus's legs meet its body in many junctions. With a free core the sample planes are
   // walked on two threads; the junctions are the same, in the same order.
   const Mesh octopus = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
-  ProcedureContext ctx = context(150, bounding_box(octopus).extent().maxCoeff());
+  ProcedureContext ctx = procedure_context(150, bounding_box(octopus).extent().maxCoeff());
   const std::vector<TJunction> alone = detect_t_junctions(octopus, ctx);
   TaskPool pool(2);
   const TaskPool::Searching one(&pool);  // one search of two: the worker helps
@@ -320,7 +315,7 @@ TEST(TJunctions, SplitSeparatesTheStemFromTheBar) {
   const double stem_volume = 10.0 * 30.0 * 50.0;
   const double bar_volume = 150.0 * 30.0 * 30.0;
   for (double theta : {135.0, 150.0}) {
-    const auto ctx = context(theta, 150);
+    const auto ctx = procedure_context(theta, 150);
     Rng rng(5);
     const auto junctions = detect_t_junctions(t, ctx);
     ASSERT_FALSE(junctions.empty());
