@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <vector>
 
 namespace splitprint::core {
@@ -47,7 +49,7 @@ struct SplitSurface {
 // reuse warm memory instead of faulting in megabytes of fresh pages each time.
 struct CutWorkspace {
   SplitSurface split;
-  detail::ComponentScratch components;
+  detail::ComponentScratch components_above, components_below;  // one each: the sides may be built side by side
   std::vector<int> known_above, known_below;  // pair_whole_faces' pairs per side
 };
 
@@ -192,6 +194,7 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
 // The opposite of every halfedge of each side's triangles that the mesh pairs already: a whole
 // face's halfedge whose opposite's face went whole to the same side (-1 for the rest, which
 // closed_components pairs by search: the split faces' pieces, the cap, the whole faces beside them).
+// The cap's triangles, added to the sides after these, have none.
 void pair_whole_faces(const Mesh& mesh, const SplitSurface& split, std::vector<int>& above,
                       std::vector<int>& below) {
   above.assign(3 * split.above.size(), -1);
@@ -227,22 +230,59 @@ double area_in_plane(const std::vector<Vec3>& points, const std::vector<Triangle
 CutResult plane_cut(const Mesh& mesh, const Plane& plane) { return plane_cut(mesh, plane, -1.0); }
 
 CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance) {
+  return plane_cut(mesh, plane, on_plane_tolerance, [](std::size_t n, const std::function<void(std::size_t)>& body) {
+    for (std::size_t i = 0; i < n; ++i) body(i);
+  });
+}
+
+namespace {
+
+// parallel(2, …) over two steps, rethrowing the first step's exception before the second's, as
+// running them in order would.
+void both(const ParallelFor& parallel, const std::function<void()>& first, const std::function<void()>& second) {
+  std::exception_ptr failed[2];
+  parallel(2, [&](std::size_t i) {
+    try {
+      (i == 0 ? first : second)();
+    } catch (...) {
+      failed[i] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& e : failed) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+}  // namespace
+
+CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance, const ParallelFor& parallel) {
   CutWorkspace& work = workspace();
   SplitSurface& split = work.split;
   split_surface(mesh, plane, on_plane_tolerance, /*keep_pieces=*/true, split);
-  const std::vector<Triangle> cap =
-      detail::triangulate_section(split.points, detail::chain_loops(split.section), plane);
+  std::vector<Triangle> cap;
+  // The mesh's own connectivity pairs most halfedges; only those near the section are searched.
+  both(
+      parallel, [&] { cap = detail::triangulate_section(split.points, detail::chain_loops(split.section), plane); },
+      [&] { pair_whole_faces(mesh, split, work.known_above, work.known_below); });
   // The cap faces down (outward) for the part above, up for the part below.
   for (const Triangle& t : cap) {
     split.above.push_back({t[0], t[2], t[1]});
     split.below.push_back(t);
   }
+  work.known_above.resize(3 * split.above.size(), -1);
+  work.known_below.resize(3 * split.below.size(), -1);
   CutResult result;
   result.cap_area = area_in_plane(split.points, cap, plane);
-  // The mesh's own connectivity pairs most halfedges; only those near the section are searched.
-  pair_whole_faces(mesh, split, work.known_above, work.known_below);
-  result.above = detail::closed_components(split.points, split.above, work.components, work.known_above);
-  result.below = detail::closed_components(split.points, split.below, work.components, work.known_below);
+  both(
+      parallel,
+      [&] {
+        result.above =
+            detail::closed_components(split.points, split.above, work.components_above, work.known_above);
+      },
+      [&] {
+        result.below =
+            detail::closed_components(split.points, split.below, work.components_below, work.known_below);
+      });
   return result;
 }
 

@@ -12,6 +12,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
 
 namespace splitprint {
 namespace {
@@ -227,6 +231,65 @@ TEST(PlaneCut, OpenMeshIsRejected) {
   // hole's border has no pair there, and is searched for.
   EXPECT_THROW(core::plane_cut(b, plane(0, 0, 1, 5.0)), core::InvalidMesh);
   EXPECT_THROW(core::plane_cut(b, plane(0, 0, 1, -5.0)), core::InvalidMesh);
+}
+
+// Runs the indices on threads of their own, last first, so that a step reading what another
+// writes would show.
+void on_threads(std::size_t n, const std::function<void(std::size_t)>& body) {
+  std::vector<std::thread> threads;
+  for (std::size_t i = n; i-- > 0;) threads.emplace_back([&body, i] { body(i); });
+  for (std::thread& t : threads) t.join();
+}
+
+void expect_same_meshes(const std::vector<Mesh>& a, const std::vector<Mesh>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].n_vertices(), b[i].n_vertices());
+    ASSERT_EQ(a[i].n_faces(), b[i].n_faces());
+    for (auto v : a[i].vertices()) ASSERT_EQ(a[i].point(v), b[i].point(v));
+    for (auto h : a[i].halfedges()) {
+      ASSERT_EQ(a[i].to_vertex_handle(h), b[i].to_vertex_handle(h));
+      ASSERT_EQ(a[i].next_halfedge_handle(h), b[i].next_halfedge_handle(h));
+      ASSERT_EQ(a[i].face_handle(h), b[i].face_handle(h));
+    }
+  }
+}
+
+TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
+  const Mesh t = test::torus(3.0, 1.0, 40, 20);
+  for (int i = 0; i < 12; ++i) {
+    const double a = 0.53 * i;
+    const Plane p = plane(std::cos(a) * std::sin(0.7 * a), std::sin(a) * std::sin(0.7 * a), std::cos(0.7 * a),
+                          -2.5 + 0.4 * i);
+    SCOPED_TRACE(i);
+    const CutResult alone = core::plane_cut(t, p);
+    const CutResult side_by_side = core::plane_cut(t, p, -1.0, on_threads);
+    expect_same_meshes(alone.above, side_by_side.above);
+    expect_same_meshes(alone.below, side_by_side.below);
+    EXPECT_EQ(alone.cap_area, side_by_side.cap_area);
+  }
+}
+
+TEST(PlaneCut, StepsSideBySideGiveTheSameError) {
+  Mesh b = test::box(1, 1, 1);
+  test::request_status_flags(b);
+  b.delete_face(*b.faces_begin(), false);
+  b.garbage_collection();
+  auto message = [&](const core::ParallelFor* parallel) {
+    try {
+      if (parallel) {
+        core::plane_cut(b, plane(0, 0, 1, 0.5), -1.0, *parallel);
+      } else {
+        core::plane_cut(b, plane(0, 0, 1, 0.5));
+      }
+    } catch (const core::InvalidMesh& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const core::ParallelFor threads = on_threads;
+  EXPECT_NE(message(nullptr), "no error");
+  EXPECT_EQ(message(nullptr), message(&threads));
 }
 
 }  // namespace

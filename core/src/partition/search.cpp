@@ -55,10 +55,11 @@ struct ProposalPieces {
   }
 };
 
-ProposalPieces single_plane_pieces(const Mesh& mesh, const CutProposal& proposal, double length_scale) {
+ProposalPieces single_plane_pieces(const Mesh& mesh, const CutProposal& proposal, double length_scale,
+                                   TaskPool* pool) {
   CutResult result;
   try {
-    result = plane_cut(mesh, proposal.plane);
+    result = plane_cut(mesh, proposal.plane, -1.0, parallel_for(pool));
   } catch (const InvalidMesh&) {
     return {};  // a degenerate section; the search simply tries something else
   }
@@ -115,7 +116,7 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     cut = union_pieces(parent->mesh, proposal, settings);
     united = !cut.meshes.empty();
   }
-  if (!united) cut = single_plane_pieces(parent->mesh, proposal, needle_length_scale(settings.ctx));
+  if (!united) cut = single_plane_pieces(parent->mesh, proposal, needle_length_scale(settings.ctx), settings.ctx.pool);
   const std::size_t count = cut.meshes.size();
   if (count <= 1) {
     // The plane missed: the proposal says the whole piece prints from its direction.

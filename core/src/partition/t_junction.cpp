@@ -169,7 +169,7 @@ std::optional<CutProposal> split_t_junction(const Mesh& part, const TJunction& j
   const Plane initial = Plane::through_point(offset, junction.narrow_centre);
   CutResult cut;
   try {
-    cut = plane_cut(part, initial);
+    cut = plane_cut(part, initial, -1.0, parallel_for(ctx.pool));
   } catch (const InvalidMesh&) {
     return std::nullopt;  // the section cannot be capped (the part touches itself there): no split
   }

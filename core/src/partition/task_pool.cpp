@@ -99,4 +99,8 @@ void for_each_index(TaskPool* pool, std::size_t n, const std::function<void(std:
   for (std::size_t i = 0; i < n; ++i) body(i);
 }
 
+ParallelFor parallel_for(TaskPool* pool) {
+  return [pool](std::size_t n, const std::function<void(std::size_t)>& body) { for_each_index(pool, n, body); };
+}
+
 }  // namespace splitprint::core::partition

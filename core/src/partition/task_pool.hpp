@@ -4,6 +4,8 @@
 // parts an interface merge tries). The search threads rarely finish together: while one searches
 // alone, the other core would otherwise stand idle.
 
+#include <splitprint/core/plane_cut.hpp>
+
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
@@ -58,5 +60,8 @@ class TaskPool {
 
 // for_each_index on `pool`, or a plain loop when there is none.
 void for_each_index(TaskPool* pool, std::size_t n, const std::function<void(std::size_t)>& body);
+
+// That for_each_index as plane_cut's ParallelFor.
+ParallelFor parallel_for(TaskPool* pool);
 
 }  // namespace splitprint::core::partition

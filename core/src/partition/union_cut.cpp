@@ -241,7 +241,7 @@ std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool) 
   std::vector<CutResult> results(cells_.size());  // per cell, filled for the crossed ones
   try {
     for_each_index(pool, crossed.size(), [&](std::size_t i) {
-      results[crossed[i]] = plane_cut(*cells_[crossed[i]].mesh, plane, on_plane_);
+      results[crossed[i]] = plane_cut(*cells_[crossed[i]].mesh, plane, on_plane_, parallel_for(pool));
     });
   } catch (const InvalidMesh&) {
     return std::nullopt;

@@ -4,6 +4,8 @@
 #include <splitprint/core/mesh.hpp>
 #include <splitprint/core/plane.hpp>
 
+#include <cstddef>
+#include <functional>
 #include <vector>
 
 namespace splitprint::core {
@@ -25,10 +27,17 @@ struct CutResult {
 // 2-manifold. Throws InvalidMesh when the input is not closed and oriented, or intersects itself
 // in the plane.
 CutResult plane_cut(const Mesh& mesh, const Plane& plane);
-// The same with vertices within `on_plane_tolerance` (a length) counting as lying in the plane.
+// The same with vertices within `on_plane_tolerance` (a length; negative: the default above) counting as lying in the plane.
 // Meshes that share faces (the two sides of an earlier cut) are split alike only under one
 // tolerance: the default depends on each mesh's bounding box.
 CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance);
+// Calls body(i) for every i in [0, n), independent calls, on whichever threads it has (in order on
+// one thread will do), and returns when every call has returned.
+using ParallelFor = std::function<void(std::size_t n, const std::function<void(std::size_t)>& body)>;
+// The same cut with its independent steps run through `parallel` (capping the section beside
+// pairing the whole faces, then the parts above beside those below): the same result, bit for bit,
+// and the same error as without it.
+CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance, const ParallelFor& parallel);
 
 // The section of the mesh by the plane, by the same splitting plane_cut uses: closed polylines (the
 // last point joins the first), each running counter-clockwise around the material seen from the
