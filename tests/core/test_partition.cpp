@@ -7,6 +7,7 @@
 #include "../../core/src/resting_regions.hpp"
 #include "paths.hpp"
 #include "procedure_context.hpp"
+#include "same_mesh.hpp"
 #include "shapes.hpp"
 #include "test_plane_cut_checks.hpp"
 
@@ -310,14 +311,8 @@ TEST(UnionCut, CellsCutSideBySideGiveTheSameUnion) {
   const auto side_by_side = union_cut(model, planes, -1, box.min, length, &pool);
   ASSERT_TRUE(alone.has_value());
   ASSERT_TRUE(side_by_side.has_value());
-  auto same = [](const Mesh& a, const Mesh& b) {
-    ASSERT_EQ(a.n_vertices(), b.n_vertices());
-    ASSERT_EQ(a.n_faces(), b.n_faces());
-    for (auto v : a.vertices()) EXPECT_EQ(a.point(v), b.point(Mesh::VertexHandle(v.idx())));
-  };
-  same(alone->extracted, side_by_side->extracted);
-  ASSERT_EQ(alone->rest.size(), side_by_side->rest.size());
-  for (std::size_t i = 0; i < alone->rest.size(); ++i) same(alone->rest[i], side_by_side->rest[i]);
+  test::expect_same_mesh(alone->extracted, side_by_side->extracted);
+  test::expect_same_meshes(alone->rest, side_by_side->rest);
 }
 
 TEST(UnionCut, NothingWhenNoSubPartIsLeft) {
@@ -547,7 +542,7 @@ TEST(PostProcess, APartOnACornerIsStoodOnItsBroadestFace) {
   ASSERT_TRUE(check_printable(leaf->mesh, bed_plane(leaf->mesh, corner_down), 135).printable);
   EXPECT_DOUBLE_EQ(resting_area(leaf->mesh, corner_down), 0.0);
   int cuts = 0;
-  const std::vector<NodePtr> settled = post_process({leaf}, settings, 2.0, cuts);
+  const std::vector<NodePtr> settled = post_process({{leaf}, 1}, settings, 2.0, cuts);
   ASSERT_EQ(settled.size(), 1u);
   EXPECT_NEAR(resting_area(settled[0]->mesh, *settled[0]->build_direction), 200.0, 1e-9);
   EXPECT_NEAR(std::abs(settled[0]->build_direction->z()), 1.0, 1e-12);
@@ -958,14 +953,34 @@ TEST(Search, CountsThePartsThatMergesLeave) {
     const auto parts = static_cast<std::size_t>(found.parts);
     EXPECT_LT(parts, previous);
     previous = parts;
-    EXPECT_EQ(parts, merged_leaves(found.leaves, settings).size());
-    merged_some = merged_some || parts < found.leaves.size();
+    const std::vector<NodePtr> merged = merged_leaves(found.leaves, settings);
+    EXPECT_EQ(parts, merged.size());
+    if (parts < found.leaves.size()) {
+      // The partition keeps the merge it was counted by, and that is the merge made afresh.
+      merged_some = true;
+      ASSERT_TRUE(found.merge);
+      EXPECT_EQ(found.merge->of, found.leaves);
+      ASSERT_EQ(found.merge->parts.size(), merged.size());
+      for (std::size_t i = 0; i < merged.size(); ++i) {
+        test::expect_same_mesh(found.merge->parts[i]->mesh, merged[i]->mesh);
+        EXPECT_EQ(found.merge->parts[i]->build_direction, merged[i]->build_direction);
+      }
+    }
   }
   EXPECT_TRUE(merged_some);
-  int cuts = 0;
-  const auto written = post_process(outcome.improvements.back().partition.leaves, settings, 2.0, cuts);
+  // Post-processing from the merge the search kept writes what it writes from the leaves alone.
+  int cuts = 0, cuts_afresh = 0;
+  const FoundPartition& best = outcome.improvements.back().partition;
+  const auto written = post_process(best, settings, 2.0, cuts);
+  const auto written_afresh = post_process({best.leaves, best.parts}, settings, 2.0, cuts_afresh);
   EXPECT_EQ(written.size(), previous);
-  for (const auto& leaf : written) EXPECT_TRUE(leaf->printable());
+  ASSERT_EQ(written.size(), written_afresh.size());
+  EXPECT_EQ(cuts, cuts_afresh);
+  for (std::size_t i = 0; i < written.size(); ++i) {
+    EXPECT_TRUE(written[i]->printable());
+    test::expect_same_mesh(written[i]->mesh, written_afresh[i]->mesh);
+    EXPECT_EQ(written[i]->build_direction, written_afresh[i]->build_direction);
+  }
 }
 
 // The search's phases (the whole model, its pieces alone, the whole again with what is left) share

@@ -2,6 +2,7 @@
 // the degenerate placements (planes through vertices, along edges, containing faces, grazing,
 // missing) that a cut must survive.
 
+#include "same_mesh.hpp"
 #include "shapes.hpp"
 #include "test_plane_cut_checks.hpp"
 
@@ -241,20 +242,6 @@ void on_threads(std::size_t n, const std::function<void(std::size_t)>& body) {
   for (std::thread& t : threads) t.join();
 }
 
-void expect_same_meshes(const std::vector<Mesh>& a, const std::vector<Mesh>& b) {
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a[i].n_vertices(), b[i].n_vertices());
-    ASSERT_EQ(a[i].n_faces(), b[i].n_faces());
-    for (auto v : a[i].vertices()) ASSERT_EQ(a[i].point(v), b[i].point(v));
-    for (auto h : a[i].halfedges()) {
-      ASSERT_EQ(a[i].to_vertex_handle(h), b[i].to_vertex_handle(h));
-      ASSERT_EQ(a[i].next_halfedge_handle(h), b[i].next_halfedge_handle(h));
-      ASSERT_EQ(a[i].face_handle(h), b[i].face_handle(h));
-    }
-  }
-}
-
 TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
   const Mesh t = test::torus(3.0, 1.0, 40, 20);
   for (int i = 0; i < 12; ++i) {
@@ -264,8 +251,8 @@ TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
     SCOPED_TRACE(i);
     const CutResult alone = core::plane_cut(t, p);
     const CutResult side_by_side = core::plane_cut(t, p, -1.0, on_threads);
-    expect_same_meshes(alone.above, side_by_side.above);
-    expect_same_meshes(alone.below, side_by_side.below);
+    test::expect_same_meshes(alone.above, side_by_side.above);
+    test::expect_same_meshes(alone.below, side_by_side.below);
     EXPECT_EQ(alone.cap_area, side_by_side.cap_area);
   }
 }

@@ -328,12 +328,12 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
   }
-  std::vector<partition::NodePtr> best = std::move(found.leaves);
-  result.parts_before_post_processing = static_cast<int>(best.size());
+  result.parts_before_post_processing = static_cast<int>(found.leaves.size());
   result.best_found_seconds = std::chrono::duration<double>(best_when - start).count();
+  std::vector<partition::NodePtr> best = found.leaves;
   if (options.post_process) {
     if (options.progress && !options.progress(1.0, "post-processing")) throw Cancelled();
-    best = partition::post_process(std::move(best), base_settings, kRetractionMm, result.cuts);
+    best = partition::post_process(found, base_settings, kRetractionMm, result.cuts);
   }
   if (options.first_layer.active()) best = partition::give_first_layers(best, base_settings, options.first_layer, result.cuts);
 

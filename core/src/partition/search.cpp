@@ -253,9 +253,10 @@ class Search {
         }
         next.insert(next.end(), pieces.begin(), pieces.end());
         if (std::all_of(next.begin(), next.end(), [](const NodePtr& n) { return n->printable(); })) {
-          const int parts = count_parts(next);
+          std::shared_ptr<const FoundPartition::Merge> merge;
+          const int parts = count_parts(next, merge);
           if (outcome_.improvements.empty() || parts < outcome_.improvements.back().partition.parts) {
-            outcome_.improvements.push_back({cuts_, {next, parts}, std::chrono::steady_clock::now()});
+            outcome_.improvements.push_back({cuts_, {next, parts, merge}, std::chrono::steady_clock::now()});
             // The paper then searches only shallower levels; searching the best's own level too
             // finds partitions that need as many cuts but make fewer parts.
             max_depth_ = depth + 1;
@@ -330,15 +331,17 @@ class Search {
            may_improve_on(parts, outcome_.improvements.back().partition.parts, settings_.count_merged_parts);
   }
 
-  // The parts a complete partition makes. Merges are counted where they could make it the best.
-  int count_parts(const std::vector<NodePtr>& leaves) const {
+  // The parts a complete partition makes. Merges are counted where they could make it the best;
+  // `merge` is then set to the merge.
+  int count_parts(const std::vector<NodePtr>& leaves, std::shared_ptr<const FoundPartition::Merge>& merge) const {
     const std::size_t cut = leaves.size();
     if (!settings_.count_merged_parts || static_cast<int>(cut) <= fewest_possible_) return static_cast<int>(cut);
     if (!outcome_.improvements.empty() &&
         cut >= static_cast<std::size_t>(outcome_.improvements.back().partition.parts) + kMergeSavings) {
       return static_cast<int>(cut);
     }
-    return static_cast<int>(merged_leaves(leaves, settings_).size());
+    merge = std::make_shared<const FoundPartition::Merge>(FoundPartition::Merge{leaves, merged_leaves(leaves, settings_)});
+    return static_cast<int>(merge->parts.size());
   }
 
   bool searching() const {
@@ -844,12 +847,16 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
         std::vector<NodePtr> replaced = leaves;
         std::erase_if(replaced, [piece](const NodePtr& leaf) { return descends_from(leaf, piece); });
         replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
-        const int replaced_parts = settings.count_merged_parts ? static_cast<int>(merged_leaves(replaced, settings).size())
-                                                               : static_cast<int>(replaced.size());
+        std::shared_ptr<const FoundPartition::Merge> merge;
+        if (settings.count_merged_parts) {
+          merge = std::make_shared<const FoundPartition::Merge>(FoundPartition::Merge{replaced, merged_leaves(replaced, settings)});
+        }
+        const int replaced_parts = merge ? static_cast<int>(merge->parts.size()) : static_cast<int>(replaced.size());
         if (replaced_parts >= partition.parts) continue;  // the piece's fewer parts undid a merge
         if (improved_when) *improved_when = outcomes[j].when;
         leaves = std::move(replaced);
         partition.parts = replaced_parts;
+        partition.merge = std::move(merge);
         improved = true;
       }
     }
@@ -867,7 +874,7 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
   auto parts_of = [&](std::vector<NodePtr> leaves) {
     return settings.count_merged_parts ? merged_leaves(std::move(leaves), settings) : leaves;
   };
-  std::vector<NodePtr> parts = parts_of(partition.leaves);
+  std::vector<NodePtr> parts = settings.count_merged_parts ? merged_leaves(partition, settings) : partition.leaves;
   std::set<std::vector<const Node*>> tried;  // groups searched, by their parts
   bool replaced_any = false;
   for (bool improved = true; improved && budget > 0;) {
@@ -924,7 +931,7 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
       // In group order; a group one before it in the batch took parts of is left for the next round.
       for (std::size_t j = 0; j < batch; ++j) {
         const Group& group = groups[k + j];
-        FoundPartition found{{united[j]}, 1};
+        FoundPartition found({united[j]}, 1);
         std::chrono::steady_clock::time_point when = found_whole;
         if (search_of[j]) {
           const AloneOutcome& outcome = outcomes[*search_of[j]];
@@ -951,7 +958,10 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
       k += batch;
     }
   }
-  if (replaced_any) partition.leaves = std::move(parts);
+  if (replaced_any) {
+    partition.leaves = std::move(parts);
+    partition.merge = nullptr;  // these are merged already; what merging them again makes is not known
+  }
   return partition;
 }
 
@@ -961,10 +971,15 @@ std::vector<NodePtr> merged_leaves(std::vector<NodePtr> leaves, const SearchSett
   return merge_interfacing_parts(std::move(leaves), settings);
 }
 
-std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
+std::vector<NodePtr> merged_leaves(const FoundPartition& partition, const SearchSettings& settings) {
+  if (partition.merge && partition.merge->of == partition.leaves) return partition.merge->parts;
+  return merged_leaves(partition.leaves, settings);
+}
+
+std::vector<NodePtr> post_process(const FoundPartition& partition, const SearchSettings& settings, double retraction,
                                   int& cuts_done) {
   // Merging first makes the parts the search counted (SearchSettings::count_merged_parts).
-  leaves = merged_leaves(std::move(leaves), settings);
+  std::vector<NodePtr> leaves = merged_leaves(partition, settings);
   std::vector<std::pair<const Node*, int>> done;
   while (retract_once(leaves, settings, retraction, done, cuts_done)) {
   }

@@ -72,8 +72,18 @@ struct SearchSettings {
 // A partition found: the leaves as cut, and how many parts they make (after merging, where the
 // search counted merges; else leaves.size()).
 struct FoundPartition {
+  // What merged_leaves made of some leaves.
+  struct Merge {
+    std::vector<NodePtr> of, parts;
+  };
+  FoundPartition() = default;
+  FoundPartition(std::vector<NodePtr> leaves_as_cut, int part_count, std::shared_ptr<const Merge> merged = nullptr)
+      : leaves(std::move(leaves_as_cut)), parts(part_count), merge(std::move(merged)) {}
   std::vector<NodePtr> leaves;
   int parts = 0;
+  // The merge of these leaves where the search counted their parts so (else null): the groups'
+  // search and post-processing begin with the same merge, which can take half a second.
+  std::shared_ptr<const Merge> merge;
   bool empty() const { return leaves.empty(); }
 };
 
@@ -178,11 +188,14 @@ FoundPartition search_groups_again(FoundPartition partition, const PartitionOpti
 // §4.5's merges: sibling leaves replaced by their parent where the parent prints from one of their
 // directions, then other interfacing leaves merged (merge_interfacing_parts).
 std::vector<NodePtr> merged_leaves(std::vector<NodePtr> leaves, const SearchSettings& settings);
+// merged_leaves of the partition's leaves: its merge where that is of those leaves (settings as the
+// search's, which the merge does not read beyond the context and the build volume).
+std::vector<NodePtr> merged_leaves(const FoundPartition& partition, const SearchSettings& settings);
 
 // §4.5: merged_leaves, then extracted pieces' cut planes moved back by `retraction` where every
 // resulting piece still prints, and each leaf stood on its broadest flat region it prints from, when
 // that is broader than what it rests on. Returns the new leaves and adds the cuts made to `cuts_done`.
-std::vector<NodePtr> post_process(std::vector<NodePtr> leaves, const SearchSettings& settings, double retraction,
+std::vector<NodePtr> post_process(const FoundPartition& partition, const SearchSettings& settings, double retraction,
                                   int& cuts_done);
 
 // §4.5's merge of any two leaves of one input piece that share a cap (not only siblings that make up
