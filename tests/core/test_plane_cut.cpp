@@ -201,14 +201,17 @@ TEST(PlaneCut, SaddleVertexInThePlane) {
   EXPECT_EQ(at_saddle, 2) << "one copy of the saddle vertex per fan below";
 }
 
+// The i-th of 24 planes at many angles and offsets through test::torus(3.0, 1.0, …).
+Plane torus_plane(int i) {
+  const double a = 0.37 * i;
+  return plane(std::cos(a) * std::sin(1.3 * a), std::sin(a) * std::sin(1.3 * a), std::cos(1.3 * a), -3.5 + 0.3 * i);
+}
+
 TEST(PlaneCut, TorusAtManyAngles) {
   const Mesh t = test::torus(3.0, 1.0, 40, 20);
   for (int i = 0; i < 24; ++i) {
-    const double a = 0.37 * i;
-    const Plane p = plane(std::cos(a) * std::sin(1.3 * a), std::sin(a) * std::sin(1.3 * a), std::cos(1.3 * a),
-                          -3.5 + 0.3 * i);
     SCOPED_TRACE(i);
-    checked_cut(t, p);
+    checked_cut(t, torus_plane(i));
   }
 }
 
@@ -244,10 +247,8 @@ void on_threads(std::size_t n, const std::function<void(std::size_t)>& body) {
 
 TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
   const Mesh t = test::torus(3.0, 1.0, 40, 20);
-  for (int i = 0; i < 12; ++i) {
-    const double a = 0.53 * i;
-    const Plane p = plane(std::cos(a) * std::sin(0.7 * a), std::sin(a) * std::sin(0.7 * a), std::cos(0.7 * a),
-                          -2.5 + 0.4 * i);
+  for (int i = 0; i < 24; ++i) {
+    const Plane p = torus_plane(i);
     SCOPED_TRACE(i);
     const CutResult alone = core::plane_cut(t, p);
     const CutResult side_by_side = core::plane_cut(t, p, -1.0, on_threads);
