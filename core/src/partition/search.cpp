@@ -340,7 +340,7 @@ class Search {
         cut >= static_cast<std::size_t>(outcome_.improvements.back().partition.parts) + kMergeSavings) {
       return static_cast<int>(cut);
     }
-    merge = std::make_shared<const FoundPartition::Merge>(FoundPartition::Merge{leaves, merged_leaves(leaves, settings_)});
+    merge = merge_of(leaves, settings_);
     return static_cast<int>(merge->parts.size());
   }
 
@@ -847,16 +847,14 @@ FoundPartition search_pieces_again(FoundPartition partition, const PartitionOpti
         std::vector<NodePtr> replaced = leaves;
         std::erase_if(replaced, [piece](const NodePtr& leaf) { return descends_from(leaf, piece); });
         replaced.insert(replaced.end(), found.leaves.begin(), found.leaves.end());
-        std::shared_ptr<const FoundPartition::Merge> merge;
-        if (settings.count_merged_parts) {
-          merge = std::make_shared<const FoundPartition::Merge>(FoundPartition::Merge{replaced, merged_leaves(replaced, settings)});
-        }
+        const std::shared_ptr<const FoundPartition::Merge> merge =
+            settings.count_merged_parts ? merge_of(replaced, settings) : nullptr;
         const int replaced_parts = merge ? static_cast<int>(merge->parts.size()) : static_cast<int>(replaced.size());
         if (replaced_parts >= partition.parts) continue;  // the piece's fewer parts undid a merge
         if (improved_when) *improved_when = outcomes[j].when;
         leaves = std::move(replaced);
         partition.parts = replaced_parts;
-        partition.merge = std::move(merge);
+        partition.merge = merge;
         improved = true;
       }
     }
@@ -974,6 +972,10 @@ std::vector<NodePtr> merged_leaves(std::vector<NodePtr> leaves, const SearchSett
 std::vector<NodePtr> merged_leaves(const FoundPartition& partition, const SearchSettings& settings) {
   if (partition.merge && partition.merge->of == partition.leaves) return partition.merge->parts;
   return merged_leaves(partition.leaves, settings);
+}
+
+std::shared_ptr<const FoundPartition::Merge> merge_of(const std::vector<NodePtr>& leaves, const SearchSettings& settings) {
+  return std::make_shared<const FoundPartition::Merge>(FoundPartition::Merge{leaves, merged_leaves(leaves, settings)});
 }
 
 std::vector<NodePtr> post_process(const FoundPartition& partition, const SearchSettings& settings, double retraction,

@@ -191,6 +191,8 @@ std::vector<NodePtr> merged_leaves(std::vector<NodePtr> leaves, const SearchSett
 // merged_leaves of the partition's leaves: its merge where that is of those leaves (settings as the
 // search's, which the merge does not read beyond the context and the build volume).
 std::vector<NodePtr> merged_leaves(const FoundPartition& partition, const SearchSettings& settings);
+// merged_leaves of `leaves`, kept with the leaves it is of (for FoundPartition::merge).
+std::shared_ptr<const FoundPartition::Merge> merge_of(const std::vector<NodePtr>& leaves, const SearchSettings& settings);
 
 // §4.5: merged_leaves, then extracted pieces' cut planes moved back by `retraction` where every
 // resulting piece still prints, and each leaf stood on its broadest flat region it prints from, when
