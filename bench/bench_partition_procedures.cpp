@@ -1,5 +1,5 @@
 // The procedures of the partitioner (§4.1-§4.3) on the paper's shared models scaled to 150 mm:
-// voxelisation at 100 voxels along the longest side, tip detection (voxelisation included), one tip
+// voxelisation at 100 voxels along the longest side, the flat face graph the growths run on, tip detection (voxelisation included), one tip
 // extraction (Algorithm 2: 30 cap samples + 5×5 refinements), T-junction detection (voxelisation
 // included), and, on the piece above a cut, the usable bases and one base extraction (Algorithm 1
 // with the union of its sub-parts) from the cut's cap, the bases the search meets most on curved
@@ -48,6 +48,16 @@ void BM_Voxelise(benchmark::State& state, const std::string& relative) {
   }
   label(state, mesh);
   state.counters["inside_voxels"] = static_cast<double>(inside);
+}
+
+// The flat arrays a piece's region growths run on, built once per piece by the search.
+void BM_FaceGraph(benchmark::State& state, const std::string& relative) {
+  const Mesh& mesh = model(relative);
+  for (auto _ : state) {
+    const partition::FaceGraph graph(mesh);
+    benchmark::DoNotOptimize(graph.faces_of_vertex.data());
+  }
+  label(state, mesh);
 }
 
 void BM_DetectTips(benchmark::State& state, const std::string& relative) {
@@ -144,6 +154,8 @@ void register_all() {
   for (const char* name : {"fertility", "hands", "helix", "homer", "horse", "knot", "octopus", "sculpture", "tree"}) {
     const std::string relative = std::string("paper/") + name + ".obj";
     benchmark::RegisterBenchmark(("voxelise/" + std::string(name)).c_str(), BM_Voxelise, relative)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("face_graph/" + std::string(name)).c_str(), BM_FaceGraph, relative)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("detect_tips/" + std::string(name)).c_str(), BM_DetectTips, relative)
         ->Unit(benchmark::kMillisecond);

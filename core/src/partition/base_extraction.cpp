@@ -145,6 +145,11 @@ bool prints_from(const Mesh& mesh, const Vec3& direction, const ProcedureContext
 }
 
 std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& base, const ProcedureContext& ctx) {
+  return extract_base(part, FaceGraph(part), base, ctx);
+}
+
+std::optional<CutProposal> extract_base(const Mesh& part, const FaceGraph& graph, const PlanarRegion& base,
+                                        const ProcedureContext& ctx) {
   if (base.faces.empty()) return std::nullopt;
   const Vec3 d = -base.normal;
   const double bed = -base.offset;
@@ -157,7 +162,6 @@ std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& ba
   // Every rotation's sub-part prints from the base; the largest one's plane leads the union.
   std::optional<CutProposal> best;
   std::vector<Plane> planes;
-  const FaceGraph graph(part);
   Vec3 sweep = d;
   for (double gamma = kInitialRotationDeg; gamma >= kFinalRotationDeg && sweep.dot(d) >= cos_limit;
        gamma /= 2.0) {

@@ -109,12 +109,29 @@ struct PlanarRegion {
   double area;
 };
 
+// A part's faces and vertex-face incidences as flat arrays (indices as in the mesh), for procedures
+// that grow regions over one part many times: OpenMesh's circulators would cost more than the growth.
+struct FaceGraph {
+  explicit FaceGraph(const Mesh& part);
+  std::span<const int> faces_around(int vertex) const {
+    return {faces_of_vertex.data() + first_face_of_vertex[vertex],
+            faces_of_vertex.data() + first_face_of_vertex[vertex + 1]};
+  }
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 3>> corners;   // per face, in the mesh's order; {-1, -1, -1} if deleted
+  std::vector<Vec3> doubled_normal;          // (b − a) × (c − a)
+  std::vector<int> first_face_of_vertex;     // faces around v: faces_of_vertex[first[v] .. first[v + 1])
+  std::vector<int> faces_of_vertex;
+};
+
 // Planar regions that can serve as bases (§4.1: adjacent planes within θcrit, no neighbouring face
 // below), in the randomised area order u_i^(a_max/a_i), largest first.
 std::vector<PlanarRegion> candidate_bases(const Mesh& part, const ProcedureContext& ctx, Rng& rng);
 // Its two steps: the regions that can serve as bases (in a fixed order), and the randomised order
 // (indices into them, first to try first).
 std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext& ctx);
+// The same on the part's graph, when the caller keeps one per piece for all its procedures.
+std::vector<PlanarRegion> usable_bases(const Mesh& part, const FaceGraph& graph, const ProcedureContext& ctx);
 std::vector<std::size_t> randomised_area_order(const std::vector<PlanarRegion>& bases, Rng& rng);
 
 // Priority-queue growth (§4.1 step 1 and Algorithm 2's PRINTABLEPART): starting from `seeds`, visit
@@ -141,20 +158,6 @@ Growth grow_printable_region(const Mesh& part, std::span<const Mesh::FaceHandle>
                              const Vec3& build_direction, double bed_height, const Vec3& sweep,
                              const ProcedureContext& ctx);
 
-// A part's faces and vertex-face incidences as flat arrays (indices as in the mesh), for procedures
-// that grow regions over one part many times: OpenMesh's circulators would cost more than the growth.
-struct FaceGraph {
-  explicit FaceGraph(const Mesh& part);
-  std::span<const int> faces_around(int vertex) const {
-    return {faces_of_vertex.data() + first_face_of_vertex[vertex],
-            faces_of_vertex.data() + first_face_of_vertex[vertex + 1]};
-  }
-  std::vector<Vec3> points;
-  std::vector<std::array<int, 3>> corners;   // per face, in the mesh's order; {-1, -1, -1} if deleted
-  std::vector<Vec3> doubled_normal;          // (b − a) × (c − a)
-  std::vector<int> first_face_of_vertex;     // faces around v: faces_of_vertex[first[v] .. first[v + 1])
-  std::vector<int> faces_of_vertex;
-};
 // Whether a growth measures Growth::volume (tip extraction measures its own on a voxel grid).
 enum class GrowthVolume { measured, not_needed };
 Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHandle> seeds,
@@ -165,6 +168,8 @@ Growth grow_printable_region(const FaceGraph& part, std::span<const Mesh::FaceHa
 // limiting vertex (15° halving to 0.1°): the union of every rotation's sub-part (the plane of the
 // largest, union_with the others). The build direction of the result is -base.normal.
 std::optional<CutProposal> extract_base(const Mesh& part, const PlanarRegion& base, const ProcedureContext& ctx);
+std::optional<CutProposal> extract_base(const Mesh& part, const FaceGraph& graph, const PlanarRegion& base,
+                                        const ProcedureContext& ctx);
 
 // §4.2: tips found by multi-scale template matching on a voxel grid of the part.
 struct Tip {
@@ -178,8 +183,8 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const P
 // The coarse voxel grid extract_tip measures a candidate's volume on: a piece's tips can share one.
 class TipVolumeGrid;
 std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part);
-std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const TipVolumeGrid& volumes,
-                                       const ProcedureContext& ctx, Rng& rng);
+std::optional<CutProposal> extract_tip(const Mesh& part, const FaceGraph& graph, const Tip& tip,
+                                       const TipVolumeGrid& volumes, const ProcedureContext& ctx, Rng& rng);
 
 // §4.3: T-junction centres from the voxel graph, and the split they suggest (narrow component's
 // initial cut, base extraction on the wide side from it, initial cut undone).

@@ -105,8 +105,11 @@ class FaceQueue {
 }  // namespace
 
 std::vector<PlanarRegion> usable_bases(const Mesh& part, const ProcedureContext& ctx) {
+  return usable_bases(part, FaceGraph(part), ctx);
+}
+
+std::vector<PlanarRegion> usable_bases(const Mesh& part, const FaceGraph& graph, const ProcedureContext& ctx) {
   // Flat arrays, not OpenMesh's circulators: the search asks this of every piece it cuts.
-  const FaceGraph graph(part);
   const std::size_t nf = graph.corners.size();
   auto point = [&](int v) -> const Vec3& { return graph.points[static_cast<std::size_t>(v)]; };
   std::vector<Vec3> normal(nf, Vec3::Zero());

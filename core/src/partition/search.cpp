@@ -233,7 +233,7 @@ class Search {
     const NodePtr part = parts[index];
     LevelPrimitives primitives;
     if (!part->primitives.bases) {
-      part->primitives.bases = usable_bases(part->mesh, settings_.ctx);
+      part->primitives.bases = usable_bases(part->mesh, graph_of(*part), settings_.ctx);
       part->primitives.base_extractions.resize(part->primitives.bases->size());
     }
     primitives.bases = randomised_area_order(*part->primitives.bases, rng_);
@@ -288,7 +288,7 @@ class Search {
         const std::size_t i = primitives.bases.back();
         primitives.bases.pop_back();
         proposal = extraction(known.base_extractions, i,
-                              [&] { return extract_base(part.mesh, (*known.bases)[i], settings_.ctx); });
+                              [&] { return extract_base(part.mesh, graph_of(part), (*known.bases)[i], settings_.ctx); });
       }
     } else if (r < p.p_base + p.p_tip) {
       if (!primitives.tips_detected) {
@@ -304,7 +304,10 @@ class Search {
         const std::size_t i = primitives.tips.back();
         primitives.tips.pop_back();
         proposal = extraction(known.tip_extractions, i,
-                              [&] { return extract_tip(part.mesh, (*known.tips)[i], *known.tip_volumes, settings_.ctx, rng_); });
+                              [&] {
+                                return extract_tip(part.mesh, graph_of(part), (*known.tips)[i], *known.tip_volumes,
+                                                   settings_.ctx, rng_);
+                              });
       }
     } else if (r < p.p_base + p.p_tip + p.p_t_junction) {
       if (!primitives.junctions_detected) {
@@ -324,6 +327,12 @@ class Search {
       }
     }
     return proposal ? *proposal : random_plane(part.mesh, rng_);
+  }
+
+  // The piece's flat arrays, built once for its usable bases, base and tip extractions.
+  static const FaceGraph& graph_of(const Node& part) {
+    if (!part.primitives.graph) part.primitives.graph = std::make_shared<const FaceGraph>(part.mesh);
+    return *part.primitives.graph;
   }
 
   bool may_improve(const std::vector<NodePtr>& parts) const {

@@ -47,6 +47,7 @@ struct Node {
     std::optional<CutProposal> proposal;
   };
   struct Primitives {
+    std::shared_ptr<const FaceGraph> graph;  // for every procedure on the piece (read-only)
     std::optional<std::vector<PlanarRegion>> bases;  // usable_bases, before the randomised order
     std::optional<std::vector<Tip>> tips;
     std::shared_ptr<const TipVolumeGrid> tip_volumes;  // with the tips (read-only)

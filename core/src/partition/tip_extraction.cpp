@@ -362,11 +362,11 @@ std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& /*ctx*/) 
 std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part) { return std::make_shared<const TipVolumeGrid>(part); }
 
 std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng) {
-  return extract_tip(part, tip, *tip_volume_grid(part), ctx, rng);
+  return extract_tip(part, FaceGraph(part), tip, *tip_volume_grid(part), ctx, rng);
 }
 
-std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const TipVolumeGrid& volumes,
-                                       const ProcedureContext& ctx, Rng& rng) {
+std::optional<CutProposal> extract_tip(const Mesh& part, const FaceGraph& graph, const Tip& tip,
+                                       const TipVolumeGrid& volumes, const ProcedureContext& ctx, Rng& rng) {
   if (part.n_faces() == 0 || tip.direction.isZero()) return std::nullopt;
   const std::array<Mesh::FaceHandle, 1> seeds{closest_face(part, tip.position)};
   const double reach = std::max(ctx.model_size, bounding_box(part).diagonal());
@@ -389,7 +389,6 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const T
     return Vec3(top + 0.1 * (seed_centroid - top) - inset * seed_normal);
   };
   SideVolume side_volume(volumes);
-  const FaceGraph graph(part);
   // The growths are independent and take most of the time, so they run on the pool; the volumes
   // (SideVolume keeps per-pass state) follow on this thread.
   auto grow = [&](const Vec3& n) {
