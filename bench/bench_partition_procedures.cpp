@@ -1,9 +1,10 @@
 // The procedures of the partitioner (§4.1-§4.3) on the paper's shared models scaled to 150 mm:
-// voxelisation at 100 voxels along the longest side, the flat face graph the growths run on, tip detection (voxelisation included), one tip
-// extraction (Algorithm 2: 30 cap samples + 5×5 refinements), T-junction detection (voxelisation
-// included), and, on the piece above a cut, the usable bases and one base extraction (Algorithm 1
-// with the union of its sub-parts) from the cut's cap, the bases the search meets most on curved
-// models. The paper reports 3-7 s for its voxelisation and tip detection per model.
+// voxelisation at 100 voxels along the longest side, the flat face graph the growths run on, tip
+// detection (voxelisation included), one tip extraction (Algorithm 2: 30 cap samples + 5×5
+// refinements), T-junction detection (voxelisation included), and, on the piece above a cut, the
+// usable bases and one base extraction (Algorithm 1 with the union of its sub-parts) from the
+// cut's cap, the bases the search meets most on curved models. The paper reports 3-7 s for its
+// voxelisation and tip detection per model.
 // Run: build-*/bench/bench_partition_procedures [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
 
