@@ -1,6 +1,7 @@
 // §4.1: candidate bases (planar regions) and the priority-queue growth of the region printable from a
 // base. Both run thousands of times per search, so they work on face indices and flat arrays.
 
+#include "face_queue.hpp"
 #include "procedures.hpp"
 
 #include <algorithm>
@@ -49,58 +50,6 @@ double clipped_six_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec
   for (int i = 1; i + 1 < n; ++i) six += kept[0].dot(kept[i].cross(kept[i + 1]));
   return six;
 }
-
-// The growth's priority queue: faces by key, ties by index, so its order is fixed. The heap's sift
-// picks a child without a branch: the comparisons along a sift are unpredictable, and the queue's
-// pops were a third of the growth with std::priority_queue's branching ones.
-class FaceQueue {
- public:
-  struct Entry {
-    double key;
-    int face;
-  };
-
-  bool empty() const { return heap_.empty(); }
-  const Entry& top() const { return heap_.front(); }
-
-  void push(const Entry& e) {
-    heap_.push_back(e);
-    sift_up(heap_.size() - 1, e);
-  }
-
-  void pop() {
-    const Entry last = heap_.back();
-    heap_.pop_back();
-    const std::size_t n = heap_.size();
-    if (n == 0) return;
-    // Floyd's pop: the hole goes down to a leaf along the smaller children, then `last` rises.
-    std::size_t hole = 0;
-    for (std::size_t child = 1; child < n; child = 2 * hole + 1) {
-      const std::size_t right = child + 1;
-      child += static_cast<std::size_t>(right < n && before(heap_[right], heap_[child]));
-      heap_[hole] = heap_[child];
-      hole = child;
-    }
-    sift_up(hole, last);
-  }
-
- private:
-  static bool before(const Entry& a, const Entry& b) {
-    return (a.key < b.key) | ((a.key == b.key) & (a.face < b.face));
-  }
-
-  void sift_up(std::size_t hole, const Entry& e) {
-    while (hole > 0) {
-      const std::size_t parent = (hole - 1) / 2;
-      if (!before(e, heap_[parent])) break;
-      heap_[hole] = heap_[parent];
-      hole = parent;
-    }
-    heap_[hole] = e;
-  }
-
-  std::vector<Entry> heap_;
-};
 
 }  // namespace
 
