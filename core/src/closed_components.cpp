@@ -12,7 +12,6 @@ using Triangles = std::vector<std::array<int, 3>>;
 
 // Halfedge h = 3*t + k runs from corner k to corner k+1 of triangle t. (One remainder each: the
 // walks around a vertex chain prev_halfedge through loads, and a second division lengthened it.)
-int from_vertex(const Triangles& tris, int h) { return tris[h / 3][h % 3]; }
 int prev_halfedge(int h) { return h % 3 == 0 ? h + 2 : h - 1; }
 int next_halfedge(int h) { return h % 3 == 2 ? h - 2 : h + 1; }
 
@@ -101,22 +100,37 @@ int label_components(std::size_t n_tris, ComponentScratch& scratch) {
 // Fills the empty `mesh` with component triangles by_component[t_begin, t_end). (In place: OpenMesh's
 // meshes have no move constructor, so returning one into a vector would copy it.)
 void build_component(const std::vector<Vec3>& points, const Triangles& triangles, int t_begin, int t_end,
-                     ComponentScratch& scratch, Mesh& mesh) {
+                     std::span<const signed char> one_fan, ComponentScratch& scratch, Mesh& mesh) {
   const auto& opposite = scratch.opposite;
   const auto& by_component = scratch.by_component;
   auto& local_vertex = scratch.local_vertex;
   auto& om_halfedge = scratch.om_halfedge;
   auto& source_point = scratch.source_point;
   auto& fan_start = scratch.fan_start;
-  // One output vertex per fan of triangles around a point.
+  auto& point_vertex = scratch.point_vertex;
+  // One output vertex per fan of triangles around a point, numbered in the order the halfedges
+  // first reach it. A point known to have one fan takes its vertex from point_vertex; the others
+  // are walked around, which marks the fan's halfedges (the walk chases a load per halfedge).
   source_point.clear();
   fan_start.clear();
   for (int i = t_begin; i < t_end; ++i) {
+    const int t = by_component[i];
     for (int k = 0; k < 3; ++k) {
-      const int h = 3 * by_component[i] + k;
+      const int h = 3 * t + k;
       if (local_vertex[h] >= 0) continue;
+      const int p = triangles[t][k];
+      if (static_cast<std::size_t>(p) < one_fan.size() && one_fan[p] != 0) {
+        int& vertex = point_vertex[p];
+        if (vertex < 0) {
+          vertex = static_cast<int>(source_point.size());
+          source_point.push_back(p);
+          fan_start.push_back(h);
+        }
+        local_vertex[h] = vertex;
+        continue;
+      }
       const int id = static_cast<int>(source_point.size());
-      source_point.push_back(from_vertex(triangles, h));
+      source_point.push_back(p);
       fan_start.push_back(h);
       int g = h;
       do {
@@ -124,6 +138,10 @@ void build_component(const std::vector<Vec3>& points, const Triangles& triangles
         g = opposite[prev_halfedge(g)];
       } while (g != h);
     }
+  }
+  // point_vertex is all -1 again for the next component.
+  for (int p : source_point) {
+    if (static_cast<std::size_t>(p) < one_fan.size()) point_vertex[p] = -1;
   }
 
   // Closed: every edge has two halfedges, so a component of n triangles has 3n/2 edges. Sizing the
@@ -163,7 +181,8 @@ void build_component(const std::vector<Vec3>& points, const Triangles& triangles
 }
 
 std::vector<Mesh> components_of(const std::vector<Vec3>& points, const Triangles& triangles,
-                                const std::vector<int>* known_opposite, ComponentScratch& scratch) {
+                                const std::vector<int>* known_opposite, std::span<const signed char> one_fan,
+                                ComponentScratch& scratch) {
   std::vector<Mesh> parts;
   if (triangles.empty()) return parts;
   pair_halfedges(points.size(), triangles, known_opposite, scratch);
@@ -183,10 +202,12 @@ std::vector<Mesh> components_of(const std::vector<Vec3>& points, const Triangles
   first_tri[0] = 0;
 
   scratch.local_vertex.assign(triangles.size() * 3, -1);
+  scratch.point_vertex.assign(one_fan.size(), -1);
   scratch.om_halfedge.resize(triangles.size() * 3);
   parts.resize(static_cast<std::size_t>(n_components));
   for (int c = 0; c < n_components; ++c) {
-    build_component(points, triangles, first_tri[c], first_tri[c + 1], scratch, parts[static_cast<std::size_t>(c)]);
+    build_component(points, triangles, first_tri[c], first_tri[c + 1], one_fan, scratch,
+                    parts[static_cast<std::size_t>(c)]);
   }
   return parts;
 }
@@ -195,12 +216,13 @@ std::vector<Mesh> components_of(const std::vector<Vec3>& points, const Triangles
 
 std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Triangles& triangles,
                                     ComponentScratch& scratch) {
-  return components_of(points, triangles, nullptr, scratch);
+  return components_of(points, triangles, nullptr, {}, scratch);
 }
 
 std::vector<Mesh> closed_components(const std::vector<Vec3>& points, const Triangles& triangles,
-                                    ComponentScratch& scratch, const std::vector<int>& known_opposite) {
-  return components_of(points, triangles, &known_opposite, scratch);
+                                    ComponentScratch& scratch, const std::vector<int>& known_opposite,
+                                    std::span<const signed char> one_fan) {
+  return components_of(points, triangles, &known_opposite, one_fan, scratch);
 }
 
 }  // namespace splitprint::core::detail

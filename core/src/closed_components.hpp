@@ -6,6 +6,7 @@
 #include <splitprint/core/mesh.hpp>
 
 #include <array>
+#include <span>
 #include <vector>
 
 namespace splitprint::core::detail {
@@ -28,6 +29,7 @@ struct ComponentScratch {
   std::vector<int> source_point;
   std::vector<int> fan_start;
   std::vector<int> stack;
+  std::vector<int> point_vertex;  // per point known to have one fan: its vertex in the component built, or -1
 };
 
 // `triangles` index into `points`; unused points are dropped. A vertex where one component's faces
@@ -39,9 +41,13 @@ std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
                                     ComponentScratch& scratch);
 // The same where the caller knows the opposite of some halfedges (halfedge 3t + k runs from corner k
 // to corner k + 1 of triangle t): known_opposite holds it for each halfedge, or -1, and must pair
-// them both ways. Only the others are searched for.
+// them both ways. Only the others are searched for. And where it knows that some points' triangles
+// form a single fan (a plane cut's vertices off the plane): one_fan[p] non-zero for such a point p
+// (points from one_fan.size() on are not known). Their vertices are then looked up rather than
+// found by walking around them; the result is the same.
 std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
                                     const std::vector<std::array<int, 3>>& triangles,
-                                    ComponentScratch& scratch, const std::vector<int>& known_opposite);
+                                    ComponentScratch& scratch, const std::vector<int>& known_opposite,
+                                    std::span<const signed char> one_fan);
 
 }  // namespace splitprint::core::detail

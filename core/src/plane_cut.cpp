@@ -9,6 +9,7 @@
 #include <cmath>
 #include <exception>
 #include <functional>
+#include <span>
 #include <vector>
 
 namespace splitprint::core {
@@ -273,15 +274,17 @@ CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolera
   work.known_below.resize(3 * split.below.size(), -1);
   CutResult result;
   result.cap_area = area_in_plane(split.points, cap, plane);
+  // A vertex off the plane keeps its whole fan on its side: only points in the plane can pinch.
+  const std::span<const signed char> one_fan(split.side);
   both(
       parallel,
       [&] {
-        result.above =
-            detail::closed_components(split.points, split.above, work.components_above, work.known_above);
+        result.above = detail::closed_components(split.points, split.above, work.components_above,
+                                                 work.known_above, one_fan);
       },
       [&] {
-        result.below =
-            detail::closed_components(split.points, split.below, work.components_below, work.known_below);
+        result.below = detail::closed_components(split.points, split.below, work.components_below,
+                                                 work.known_below, one_fan);
       });
   return result;
 }
