@@ -36,10 +36,11 @@ struct SplitSurface {
   // The border of the part above, as directed edges: counter-clockwise around the material seen
   // from the normal's side. The part below has the same border reversed.
   std::vector<Segment> section;
-  // Per input face that went whole to one side: that side (+1/-1, else 0) and its index there. A
-  // whole face's triangle has the face's halfedges in order, from its first halfedge on.
-  std::vector<signed char> whole_side;
-  std::vector<int> whole_index;
+  // Per input halfedge of a face that went whole to one side, where it went: 3t + k + 1 when the
+  // face is triangle t above and the halfedge runs from its corner k, -(3t + k + 1) below, 0 for
+  // the halfedges of split faces. A whole face's triangle has the face's halfedges in order, from
+  // its first halfedge on.
+  std::vector<int> whole_slot;
   // Working arrays: signed distance and side (-1, 0, +1) per vertex, crossing point id per edge.
   std::vector<double> distance;
   std::vector<signed char> side;
@@ -122,10 +123,7 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
   auto emit = [&](int to_side, const Triangle& t) {
     if (keep_pieces) (to_side > 0 ? out.above : out.below).push_back(t);
   };
-  if (keep_pieces) {
-    out.whole_side.assign(mesh.n_faces(), 0);
-    out.whole_index.resize(mesh.n_faces());
-  }
+  if (keep_pieces) out.whole_slot.assign(mesh.n_halfedges(), 0);
 
   for (auto f : mesh.faces()) {
     const auto h0 = mesh.halfedge_handle(f);
@@ -141,9 +139,8 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
     if (!has_above || !has_below) {
       const int face_side = has_above ? 1 : has_below ? -1 : coplanar_side(v[0], v[1], v[2]);
       if (keep_pieces) {
-        out.whole_side[static_cast<std::size_t>(f.idx())] = static_cast<signed char>(face_side);
-        out.whole_index[static_cast<std::size_t>(f.idx())] =
-            static_cast<int>((face_side > 0 ? out.above : out.below).size());
+        const int t = static_cast<int>((face_side > 0 ? out.above : out.below).size());
+        for (int k = 0; k < 3; ++k) out.whole_slot[static_cast<std::size_t>(he[k].idx())] = face_side * (3 * t + k + 1);
       }
       emit(face_side, v);
       // Edges in the plane between a face above and one below border the section.
@@ -195,24 +192,21 @@ void split_surface(const Mesh& mesh, const Plane& plane, double tolerance, bool 
 // The opposite of every halfedge of each side's triangles that the mesh pairs already: a whole
 // face's halfedge whose opposite's face went whole to the same side (-1 for the rest, which
 // closed_components pairs by search: the split faces' pieces, the cap, the whole faces beside them).
-// The cap's triangles, added to the sides after these, have none.
-void pair_whole_faces(const Mesh& mesh, const SplitSurface& split, std::vector<int>& above,
-                      std::vector<int>& below) {
+// The cap's triangles, added to the sides after these, have none. OpenMesh stores a halfedge and its
+// opposite side by side, so this is one pass over the slots.
+void pair_whole_faces(const SplitSurface& split, std::vector<int>& above, std::vector<int>& below) {
   above.assign(3 * split.above.size(), -1);
   below.assign(3 * split.below.size(), -1);
-  for (auto f : mesh.faces()) {
-    const signed char side = split.whole_side[static_cast<std::size_t>(f.idx())];
-    if (side == 0) continue;
-    std::vector<int>& opposite = side > 0 ? above : below;
-    const int t = split.whole_index[static_cast<std::size_t>(f.idx())];
-    auto h = mesh.halfedge_handle(f);
-    for (int k = 0; k < 3; ++k, h = mesh.next_halfedge_handle(h)) {
-      const auto o = mesh.opposite_halfedge_handle(h);
-      const auto g = mesh.face_handle(o);
-      if (!g.is_valid() || split.whole_side[static_cast<std::size_t>(g.idx())] != side) continue;
-      const auto first = mesh.halfedge_handle(g);
-      const int position = o == first ? 0 : o == mesh.next_halfedge_handle(first) ? 1 : 2;
-      opposite[static_cast<std::size_t>(3 * t + k)] = 3 * split.whole_index[static_cast<std::size_t>(g.idx())] + position;
+  const std::vector<int>& slot = split.whole_slot;
+  for (std::size_t h = 0; h + 1 < slot.size(); h += 2) {
+    const int a = slot[h];
+    const int b = slot[h + 1];
+    if (a > 0 && b > 0) {
+      above[static_cast<std::size_t>(a - 1)] = b - 1;
+      above[static_cast<std::size_t>(b - 1)] = a - 1;
+    } else if (a < 0 && b < 0) {
+      below[static_cast<std::size_t>(-a - 1)] = -b - 1;
+      below[static_cast<std::size_t>(-b - 1)] = -a - 1;
     }
   }
 }
@@ -264,7 +258,7 @@ CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolera
   // The mesh's own connectivity pairs most halfedges; only those near the section are searched.
   both(
       parallel, [&] { cap = detail::triangulate_section(split.points, detail::chain_loops(split.section), plane); },
-      [&] { pair_whole_faces(mesh, split, work.known_above, work.known_below); });
+      [&] { pair_whole_faces(split, work.known_above, work.known_below); });
   // The cap faces down (outward) for the part above, up for the part below.
   for (const Triangle& t : cap) {
     split.above.push_back({t[0], t[2], t[1]});
