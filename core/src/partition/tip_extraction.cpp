@@ -103,15 +103,18 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
   // The response falls as the box sum grows, so each voxel keeps its smallest sum (the first level
   // reaching it); the response is computed from that for the voxels that may be tips.
   constexpr std::int8_t kNoResponse = std::numeric_limits<std::int8_t>::max();
-  std::vector<std::int8_t> best_sum(size, kNoResponse);
-  std::vector<std::int8_t> best_level(size, 0);
+  // A megabyte or so each, kept per thread between calls: fresh pages for them took more time
+  // (page faults and the kernel's zeroing) than the box sums.
+  thread_local std::vector<std::int8_t> best_sum, best_level, sums, work;
+  thread_local std::vector<std::uint32_t> inside;
+  best_sum.assign(size, kNoResponse);
+  best_level.assign(size, 0);
   // Only inside voxels respond, and they are a fraction of the grid: the passes after the box sums
   // visit them alone, in index order.
-  std::vector<std::uint32_t> inside;
+  inside.clear();
   for (std::size_t i = 0; i < size; ++i) {
     if (grid.inside(i)) inside.push_back(static_cast<std::uint32_t>(i));
   }
-  std::vector<std::int8_t> sums, work;
   for (int l = 0; l < kLevels; ++l) {
     dilated_box_sum(grid, 1 << l, sums, work);
     for (const std::uint32_t i : inside) {
