@@ -132,20 +132,27 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution) {
     for (const Crossing& c : crossings) z_sorted[cursor[c.column]++] = c.z;
   }
   const std::size_t layer = columns;
+  // A voxel is inside when an odd number of its column's crossings lie below its centre: those
+  // between crossings 2j and 2j + 1. Each such run of voxels is found from its ends (the first
+  // centre above a crossing, checked against the very expression a voxel-by-voxel pass compares),
+  // so only the inside voxels are visited.
+  auto centre_z = [&](int k) { return origin.z() + (k + 0.5) * h; };
+  auto first_above = [&](double z) {
+    int k = static_cast<int>(std::clamp(std::ceil((z - origin.z()) / h - 0.5), 0.0, static_cast<double>(dims[2])));
+    while (k > 0 && centre_z(k - 1) > z) --k;
+    while (k < dims[2] && !(centre_z(k) > z)) ++k;
+    return k;
+  };
   for (std::size_t column = 0; column < columns; ++column) {
     const auto first = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column]);
     const auto last = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column + 1]);
     if (first == last) continue;
     std::sort(first, last);
-    auto next = first;
-    bool inside = false;
-    for (int k = 0; k < dims[2]; ++k) {
-      const double zc = origin.z() + (k + 0.5) * h;
-      while (next != last && *next < zc) {
-        inside = !inside;
-        ++next;
-      }
-      if (inside) grid.set(column + layer * static_cast<std::size_t>(k), std::int8_t{1});
+    for (auto enter = first; enter != last; enter += 2) {
+      const int from = first_above(*enter);
+      const int to = enter + 1 != last ? first_above(*(enter + 1)) : dims[2];
+      for (int k = from; k < to; ++k) grid.set(column + layer * static_cast<std::size_t>(k), std::int8_t{1});
+      if (enter + 1 == last) break;
     }
   }
   return grid;
