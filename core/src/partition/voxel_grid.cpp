@@ -138,7 +138,8 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution) {
   // so only the inside voxels are visited.
   auto centre_z = [&](int k) { return origin.z() + (k + 0.5) * h; };
   auto first_above = [&](double z) {
-    int k = static_cast<int>(std::clamp(std::ceil((z - origin.z()) / h - 0.5), 0.0, static_cast<double>(dims[2])));
+    // A guess from the spacing, clamped (NaN to 0) so that the conversion is defined, then corrected.
+    int k = static_cast<int>(std::max(0.0, std::min(std::ceil((z - origin.z()) / h - 0.5), static_cast<double>(dims[2]))));
     while (k > 0 && centre_z(k - 1) > z) --k;
     while (k < dims[2] && !(centre_z(k) > z)) ++k;
     return k;
