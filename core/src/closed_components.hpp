@@ -42,8 +42,8 @@ std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
 // The same where the caller knows the opposite of some halfedges (halfedge 3t + k runs from corner k
 // to corner k + 1 of triangle t): known_opposite holds it for each halfedge, or -1, and must pair
 // them both ways. Only the others are searched for. And where it knows that some points' triangles
-// form a single fan (a plane cut's vertices off the plane): one_fan[p] non-zero for such a point p
-// (points from one_fan.size() on are not known). Their vertices are then looked up rather than
+// form a single fan in each component (a plane cut's vertices off the plane): one_fan[p] non-zero
+// for such a point p (points from one_fan.size() on are not known). Their vertices are then looked up rather than
 // found by walking around them; the result is the same.
 std::vector<Mesh> closed_components(const std::vector<Vec3>& points,
                                     const std::vector<std::array<int, 3>>& triangles,

@@ -2,6 +2,7 @@
 // the degenerate placements (planes through vertices, along edges, containing faces, grazing,
 // missing) that a cut must survive.
 
+#include "../../core/src/closed_components.hpp"
 #include "same_mesh.hpp"
 #include "shapes.hpp"
 #include "test_plane_cut_checks.hpp"
@@ -12,8 +13,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -255,6 +258,58 @@ TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
     test::expect_same_meshes(alone.above, side_by_side.above);
     test::expect_same_meshes(alone.below, side_by_side.below);
     EXPECT_EQ(alone.cap_area, side_by_side.cap_area);
+  }
+}
+
+// The soup of `meshes`: their points, those at the same place as one point, and their triangles in
+// face order.
+struct Soup {
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 3>> triangles;
+};
+
+Soup soup_of(const std::vector<Mesh>& meshes) {
+  Soup soup;
+  std::map<std::array<double, 3>, int> id_of;
+  for (const Mesh& m : meshes) {
+    std::vector<int> id(m.n_vertices());
+    for (auto v : m.vertices()) {
+      const Vec3& p = m.point(v);
+      const auto [it, added] = id_of.try_emplace({p.x(), p.y(), p.z()}, static_cast<int>(soup.points.size()));
+      if (added) soup.points.push_back(p);
+      id[static_cast<std::size_t>(v.idx())] = it->second;
+    }
+    for (auto f : m.faces()) {
+      std::array<int, 3> t{};
+      int k = 0;
+      for (auto v : m.fv_range(f)) t[static_cast<std::size_t>(k++)] = id[static_cast<std::size_t>(v.idx())];
+      soup.triangles.push_back(t);
+    }
+  }
+  return soup;
+}
+
+Mesh shifted(Mesh m, const Vec3& by) {
+  for (auto v : m.vertices()) m.set_point(v, m.point(v) + by);
+  return m;
+}
+
+TEST(ClosedComponents, PointsKnownToHaveOneFanGiveTheSameMeshesAsTheWalk) {
+  // Three components, two of them boxes touching at a corner: that point is in both, one fan in
+  // each, so the per-point vertex table must start afresh for each component. The points known
+  // to have one fan are a prefix, so that both kinds meet in one mesh.
+  const Soup soup = soup_of({shifted(test::torus(3.0, 1.0, 24, 12), Vec3(-10, 0, 0)), test::box(1, 1, 1),
+                             shifted(test::box(1, 1, 1), Vec3(1, 1, 1))});
+  ASSERT_EQ(soup.points.size(), 24u * 12u + 8u + 7u);
+  core::detail::ComponentScratch scratch;
+  const std::vector<Mesh> walked = core::detail::closed_components(soup.points, soup.triangles, scratch);
+  ASSERT_EQ(walked.size(), 3u);
+  const std::vector<int> unknown(3 * soup.triangles.size(), -1);
+  for (const std::size_t known : {soup.points.size(), soup.points.size() - 4, soup.points.size() / 2, std::size_t{0}}) {
+    const std::vector<signed char> one_fan(known, 1);
+    const std::vector<Mesh> looked_up =
+        core::detail::closed_components(soup.points, soup.triangles, scratch, unknown, one_fan);
+    test::expect_same_meshes(walked, looked_up);
   }
 }
 
