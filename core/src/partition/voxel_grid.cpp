@@ -149,11 +149,11 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution) {
     const auto last = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column + 1]);
     if (first == last) continue;
     std::sort(first, last);
-    for (auto enter = first; enter != last; enter += 2) {
-      const int from = first_above(*enter);
-      const int to = enter + 1 != last ? first_above(*(enter + 1)) : dims[2];
+    const std::ptrdiff_t count = last - first;
+    for (std::ptrdiff_t enter = 0; enter < count; enter += 2) {
+      const int from = first_above(first[enter]);
+      const int to = enter + 1 < count ? first_above(first[enter + 1]) : dims[2];
       for (int k = from; k < to; ++k) grid.set(column + layer * static_cast<std::size_t>(k), std::int8_t{1});
-      if (enter + 1 == last) break;
     }
   }
   return grid;
