@@ -15,7 +15,6 @@
 #include <limits>
 #include <numbers>
 #include <tuple>
-#include <unordered_map>
 
 namespace splitprint::core::partition {
 
@@ -27,17 +26,65 @@ using Triangle = std::array<int, 3>;
 constexpr double kSharedPointTolerances = 4.0;
 
 // Hashing of exact coordinates and of sorted vertex triples: cells share points to the last bit.
-struct BitsHash {
-  template <std::size_t N, typename T>
-  std::size_t operator()(const std::array<T, N>& key) const {
-    std::uint64_t h = 1469598103934665603ull;
-    for (const T& k : key) {
-      h ^= static_cast<std::uint64_t>(k);
-      h *= 1099511628211ull;
-      h ^= h >> 29;
-    }
-    return static_cast<std::size_t>(h);
+// The last steps spread every bit of the key into the low ones, which pick the slot.
+template <std::size_t N, typename T>
+std::uint64_t bits_hash(const std::array<T, N>& key) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const T& k : key) {
+    h ^= static_cast<std::uint64_t>(k);
+    h *= 1099511628211ull;
+    h ^= h >> 29;
   }
+  h *= 0xff51afd7ed558ccdull;
+  return h ^ (h >> 32);
+}
+
+// An insert-only table with open addressing in one flat array. Welding the cells looks up every
+// point near a plane and every triangle of shared points; std::unordered_map allocated a node for
+// each, and those allocations and the pointer chasing were most of the welding's time.
+template <typename Key, typename Value>
+class FlatTable {
+ public:
+  explicit FlatTable(std::size_t expected) {
+    std::size_t capacity = 16;
+    while (capacity < 2 * expected) capacity *= 2;
+    slots_.resize(capacity);
+  }
+
+  // The value stored under `key`, stored as `value` if there was none; true when it was inserted.
+  std::pair<Value*, bool> try_emplace(const Key& key, const Value& value) {
+    if (2 * (size_ + 1) > slots_.size()) grow();
+    Slot& slot = find(key);
+    if (slot.used) return {&slot.value, false};
+    slot = {key, value, true};
+    ++size_;
+    return {&slot.value, true};
+  }
+
+ private:
+  struct Slot {
+    Key key{};
+    Value value{};
+    bool used = false;
+  };
+
+  Slot& find(const Key& key) {
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = bits_hash(key) & mask;; i = (i + 1) & mask) {
+      if (!slots_[i].used || slots_[i].key == key) return slots_[i];
+    }
+  }
+
+  void grow() {
+    std::vector<Slot> old(slots_.size() * 2);
+    old.swap(slots_);
+    for (const Slot& slot : old) {
+      if (slot.used) find(slot.key) = slot;
+    }
+  }
+
+  std::vector<Slot> slots_;
+  std::size_t size_ = 0;
 };
 
 }  // namespace
@@ -78,8 +125,13 @@ WeldedCells::WeldedCells(const CellComplex& complex, const std::vector<char>* on
     return std::any_of(complex.planes().begin(), complex.planes().end(),
                        [&](const Plane& plane) { return std::abs(plane.signed_distance(p)) <= near; });
   };
-  std::unordered_map<std::array<std::uint64_t, 3>, int, BitsHash> id_of_point;
-  std::unordered_map<std::array<int, 3>, std::pair<int, int>, BitsHash> first_holder;
+  std::size_t vertices = 0;
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    if (only == nullptr || (*only)[c]) vertices += cells[c].mesh->n_vertices();
+  }
+  // Sized for a tenth of the vertices lying near a plane; the tables grow when more do.
+  FlatTable<std::array<std::uint64_t, 3>, int> id_of_point(vertices / 10);
+  FlatTable<std::array<int, 3>, std::pair<int, int>> first_holder(vertices / 10);
   std::vector<char> shared_point;  // per point id: it may be shared
   triangles_.resize(cells.size());
   twin_cell_.resize(cells.size());
@@ -97,12 +149,12 @@ WeldedCells::WeldedCells(const CellComplex& complex, const std::vector<char>* on
       }
       const std::array<std::uint64_t, 3> key{std::bit_cast<std::uint64_t>(p.x()), std::bit_cast<std::uint64_t>(p.y()),
                                              std::bit_cast<std::uint64_t>(p.z())};
-      auto [it, inserted] = id_of_point.try_emplace(key, static_cast<int>(points_.size()));
+      auto [known, inserted] = id_of_point.try_emplace(key, static_cast<int>(points_.size()));
       if (inserted) {
         points_.push_back(p);
         shared_point.push_back(1);
       }
-      id[v.idx()] = it->second;
+      id[v.idx()] = *known;
     }
     auto& tris = triangles_[c];
     tris.reserve(mesh.n_faces());
@@ -120,10 +172,10 @@ WeldedCells::WeldedCells(const CellComplex& complex, const std::vector<char>* on
       }
       Triangle key = t;
       std::sort(key.begin(), key.end());
-      auto [it, inserted] = first_holder.try_emplace(key, static_cast<int>(c), index);
-      if (!inserted && it->second.first != static_cast<int>(c)) {
-        twin_cell_[c][index] = it->second.first;
-        twin_cell_[it->second.first][it->second.second] = static_cast<int>(c);
+      auto [holder, inserted] = first_holder.try_emplace(key, {static_cast<int>(c), index});
+      if (!inserted && holder->first != static_cast<int>(c)) {
+        twin_cell_[c][index] = holder->first;
+        twin_cell_[holder->first][holder->second] = static_cast<int>(c);
       }
     }
   }
