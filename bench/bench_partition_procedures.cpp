@@ -10,6 +10,7 @@
 
 #include "bench_models.hpp"
 #include "partition/procedures.hpp"
+#include "partition/task_pool.hpp"
 #include "partition/voxel_grid.hpp"
 
 #include <splitprint/core/mesh.hpp>
@@ -61,11 +62,16 @@ void BM_FaceGraph(benchmark::State& state, const std::string& relative) {
   label(state, mesh);
 }
 
-void BM_DetectTips(benchmark::State& state, const std::string& relative) {
+// `helpers`: with a pool of that many workers and no search thread at work, as when one search
+// thread is left alone and the pool's worker takes part of its voxelisation and template sums.
+void BM_DetectTips(benchmark::State& state, const std::string& relative, int helpers) {
   const Mesh& mesh = model(relative);
+  std::optional<partition::TaskPool> pool;
+  partition::ProcedureContext ctx = context();
+  if (helpers > 0) ctx.pool = &pool.emplace(helpers + 1);
   std::size_t tips = 0;
   for (auto _ : state) {
-    tips = partition::detect_tips(mesh, context()).size();
+    tips = partition::detect_tips(mesh, ctx).size();
     benchmark::DoNotOptimize(tips);
   }
   label(state, mesh);
@@ -158,8 +164,11 @@ void register_all() {
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("face_graph/" + std::string(name)).c_str(), BM_FaceGraph, relative)
         ->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("detect_tips/" + std::string(name)).c_str(), BM_DetectTips, relative)
+    benchmark::RegisterBenchmark(("detect_tips/" + std::string(name)).c_str(), BM_DetectTips, relative, 0)
         ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("detect_tips_one_helper/" + std::string(name)).c_str(), BM_DetectTips, relative, 1)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     benchmark::RegisterBenchmark(("extract_tip/" + std::string(name)).c_str(), BM_ExtractTip, relative)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("detect_t_junctions/" + std::string(name)).c_str(), BM_DetectTJunctions, relative)

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace splitprint::core::partition {
@@ -54,6 +55,18 @@ TEST(Voxelise, GridAlignedFacesAndEdgesCountOnce) {
   EXPECT_NEAR(voxel_volume(t, 70), signed_volume(t), 1e-9);
   const Mesh b = box(1, 1, 1);
   EXPECT_NEAR(voxel_volume(b, 7), 1.0, 1e-9);
+}
+
+TEST(Voxelise, ChunksTakenSideBySideGiveTheSameGrid) {
+  // With a free core the faces and columns are taken in chunks on two threads; every voxel is the same.
+  const Mesh octopus = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  const VoxelGrid alone = voxelise(octopus, 100);
+  TaskPool pool(2);
+  const TaskPool::Searching one(&pool);  // one search of two: the worker helps
+  const VoxelGrid side_by_side = voxelise(octopus, 100, &pool);
+  ASSERT_EQ(alone.dims(), side_by_side.dims());
+  EXPECT_GT(alone.inside_count(), 10000u);
+  EXPECT_TRUE(std::equal(alone.values().begin(), alone.values().end(), side_by_side.values().begin()));
 }
 
 TEST(Voxelise, RejectsAnEmptyMesh) { EXPECT_THROW(voxelise(Mesh{}, 100), InvalidMesh); }
@@ -204,6 +217,29 @@ TEST(Tips, BiconeHasTipsAtBothApexes) {
   ASSERT_TRUE(lower && upper);
   EXPECT_LT(lower->position.norm(), 1.0);
   EXPECT_LT((upper->position - Vec3(0, 0, 16)).norm(), 1.0);
+}
+
+TEST(Tips, LevelsSummedSideBySideFindTheSameTips) {
+  // The octopus's eight legs end in tips. With a free core the levels' template sums and the passes
+  // over the inside voxels run on two threads; the tips are the same, in the same order. A hundred
+  // pillars detected first leave their edges' strong responses all over the reused arrays, so a
+  // pass that read a value this grid did not write would show.
+  const Mesh octopus = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  ProcedureContext ctx = procedure_context(150, bounding_box(octopus).extent().maxCoeff());
+  const std::vector<Tip> alone = detect_tips(octopus, ctx);
+  ASSERT_GE(alone.size(), 8u);
+  TaskPool pool(2);
+  const TaskPool::Searching one(&pool);  // one search of two: the worker helps
+  ctx.pool = &pool;
+  std::vector<std::string> rows;
+  for (int r = 0; r < 10; ++r) rows.insert(rows.end(), {"# # # # # # # # # #", ""});
+  EXPECT_FALSE(detect_tips(test::extruded_bitmap(rows, 1.0, 19.0), ctx).empty());
+  const std::vector<Tip> side_by_side = detect_tips(octopus, ctx);
+  ASSERT_EQ(alone.size(), side_by_side.size());
+  for (std::size_t i = 0; i < alone.size(); ++i) {
+    EXPECT_EQ(alone[i].position, side_by_side[i].position);
+    EXPECT_EQ(alone[i].direction, side_by_side[i].direction);
+  }
 }
 
 TEST(TipExtraction, BiconeLowerHalfPrintsUpsideDown) {

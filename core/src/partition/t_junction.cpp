@@ -125,7 +125,7 @@ class ShellWalks {
 }  // namespace
 
 std::vector<TJunction> detect_t_junctions(const Mesh& part, const ProcedureContext& ctx) {
-  const VoxelGrid grid = voxelise(part, kResolution);
+  const VoxelGrid grid = voxelise(part, kResolution, ctx.pool);
   const VoxelCoord& n = grid.dims();
   // Sample on the lattice offset by half a stride, so that thin shapes are not missed by the origin.
   // The planes of samples are independent of each other; their detections join in plane order.

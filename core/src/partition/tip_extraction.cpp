@@ -98,58 +98,86 @@ struct Detection {
   int level;
 };
 
-std::vector<Tip> tips_in_grid(const VoxelGrid& grid) {
+// Chunks of the inside voxels the per-voxel passes are split into.
+constexpr std::size_t kInsideChunks = 8;
+
+std::vector<Tip> tips_in_grid(const VoxelGrid& grid, TaskPool* pool) {
   const std::size_t size = grid.size();
   // The response falls as the box sum grows, so each voxel keeps its smallest sum (the first level
   // reaching it); the response is computed from that for the voxels that may be tips.
   constexpr std::int8_t kNoResponse = std::numeric_limits<std::int8_t>::max();
   // A megabyte or so each, kept per thread between calls: fresh pages for them took more time
-  // (page faults and the kernel's zeroing) than the box sums.
-  thread_local std::vector<std::int8_t> best_sum, best_level, sums, work;
-  thread_local std::vector<std::uint32_t> inside;
-  best_sum.assign(size, kNoResponse);
-  best_level.assign(size, 0);
+  // (page faults and the kernel's zeroing) than the box sums. The levels' sums are independent of
+  // each other, so each level has its own and they are summed side by side. (The names are bound
+  // here: inside a helper's call, a thread_local's name would be the helper's own.)
+  thread_local std::vector<std::int8_t> best_sum_store, best_level_store;
+  thread_local std::array<std::vector<std::int8_t>, kLevels> sums_store, work_store;
+  thread_local std::vector<std::uint32_t> inside_store;
+  auto& best_sum = best_sum_store;
+  auto& best_level = best_level_store;
+  auto& sums = sums_store;
+  auto& work = work_store;
+  auto& inside = inside_store;
+  best_sum.resize(size);
+  best_level.resize(size);
   // Only inside voxels respond, and they are a fraction of the grid: the passes after the box sums
   // visit them alone, in index order.
   inside.clear();
   for (std::size_t i = 0; i < size; ++i) {
     if (grid.inside(i)) inside.push_back(static_cast<std::uint32_t>(i));
   }
-  for (int l = 0; l < kLevels; ++l) {
-    dilated_box_sum(grid, 1 << l, sums, work);
-    for (const std::uint32_t i : inside) {
-      if (sums[i] > -25 && sums[i] < best_sum[i]) {
-        best_sum[i] = sums[i];
-        best_level[i] = static_cast<std::int8_t>(l);
+  for_each_index(pool, kLevels, [&](std::size_t l) { dilated_box_sum(grid, 1 << l, sums[l], work[l]); });
+  const std::size_t chunks = std::min(kInsideChunks, std::max<std::size_t>(1, inside.size()));
+  auto chunk_of = [&](std::size_t chunk) {
+    return std::span<const std::uint32_t>(inside.data() + chunk * inside.size() / chunks,
+                                          inside.data() + (chunk + 1) * inside.size() / chunks);
+  };
+  for_each_index(pool, chunks, [&](std::size_t chunk) {
+    for (const std::uint32_t i : chunk_of(chunk)) {
+      std::int8_t best = kNoResponse, level = 0;
+      for (int l = 0; l < kLevels; ++l) {
+        const std::int8_t sum = sums[static_cast<std::size_t>(l)][i];
+        if (sum > -25 && sum < best) {
+          best = sum;
+          level = static_cast<std::int8_t>(l);
+        }
       }
+      best_sum[i] = best;
+      best_level[i] = level;
     }
-  }
+  });
 
   // 3×3×3 non-maximum suppression over the thresholded responses. Of equal neighbours the one that
   // responds at the finer scale wins (it is closer to the tip: coarse templates answer on a plateau
   // up to a step away), then the lower index, so a plateau yields one detection. A smaller sum is a
-  // stronger response (kNoResponse, the largest, the weakest).
+  // stronger response (kNoResponse, the largest, the weakest). Outside voxels never respond.
+  auto sum_at = [&](std::size_t j) { return grid.inside(j) ? best_sum[j] : kNoResponse; };
+  auto level_at = [&](std::size_t j) { return grid.inside(j) ? best_level[j] : std::int8_t{0}; };
   auto beats = [&](std::size_t j, std::size_t i) {
-    if (best_sum[j] != best_sum[i]) return best_sum[j] < best_sum[i];
-    if (best_level[j] != best_level[i]) return best_level[j] < best_level[i];
+    if (sum_at(j) != best_sum[i]) return sum_at(j) < best_sum[i];
+    if (level_at(j) != best_level[i]) return level_at(j) < best_level[i];
     return j < i;
   };
-  std::vector<Detection> detections;
-  for (const std::size_t i : inside) {
-    if (best_sum[i] == kNoResponse) continue;
-    const double response = best_template_response(best_sum[i]);
-    if (!(response >= kThreshold)) continue;
-    const VoxelCoord c = grid.coord(i);
-    bool maximum = true;
-    for (const VoxelCoord& d : neighbour_offsets26()) {
-      const VoxelCoord nb{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
-      if (grid.in_bounds(nb) && beats(grid.index(nb), i)) {
-        maximum = false;
-        break;
+  std::vector<std::vector<Detection>> found(chunks);
+  for_each_index(pool, chunks, [&](std::size_t chunk) {
+    for (const std::size_t i : chunk_of(chunk)) {
+      if (best_sum[i] == kNoResponse) continue;
+      const double response = best_template_response(best_sum[i]);
+      if (!(response >= kThreshold)) continue;
+      const VoxelCoord c = grid.coord(i);
+      bool maximum = true;
+      for (const VoxelCoord& d : neighbour_offsets26()) {
+        const VoxelCoord nb{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
+        if (grid.in_bounds(nb) && beats(grid.index(nb), i)) {
+          maximum = false;
+          break;
+        }
       }
+      if (maximum) found[chunk].push_back({i, response, best_level[i]});
     }
-    if (maximum) detections.push_back({i, response, best_level[i]});
-  }
+  });
+  std::vector<Detection> detections;
+  for (const auto& chunk : found) detections.insert(detections.end(), chunk.begin(), chunk.end());
 
   // The same tip answers at several scales a few voxels apart: keep the strongest of those within
   // twice the coarser of their template steps.
@@ -358,8 +386,8 @@ class SideVolume {
 
 }  // namespace
 
-std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& /*ctx*/) {
-  return tips_in_grid(voxelise(part, kResolution));
+std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx) {
+  return tips_in_grid(voxelise(part, kResolution, ctx.pool), ctx.pool);
 }
 
 std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part) { return std::make_shared<const TipVolumeGrid>(part); }

@@ -1,5 +1,7 @@
 #include "partition/voxel_grid.hpp"
 
+#include "partition/task_pool.hpp"
+
 #include <splitprint/core/errors.hpp>
 
 #include <algorithm>
@@ -68,9 +70,13 @@ struct Crossing {
   double z;
 };
 
+// Chunks of faces and of columns a voxelisation is split into, so that a helper that starts late
+// still finds some left.
+constexpr std::size_t kVoxeliseChunks = 8;
+
 }  // namespace
 
-VoxelGrid voxelise(const Mesh& mesh, int resolution) {
+VoxelGrid voxelise(const Mesh& mesh, int resolution, TaskPool* pool) {
   if (mesh.n_faces() == 0) throw InvalidMesh("cannot voxelise a mesh without faces");
   if (resolution < 1) throw std::invalid_argument("voxel resolution must be positive");
   const BoundingBox box = bounding_box(mesh);
@@ -89,47 +95,60 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution) {
   const auto ny = static_cast<std::size_t>(dims[1]);
   const std::size_t columns = nx * ny;
 
-  std::vector<Crossing> crossings;
-  crossings.reserve(mesh.n_faces() * 2);
-  for (auto f : mesh.faces()) {
-    std::array<Vec3, 3> p;
-    int n = 0;
-    for (auto v : mesh.fv_range(f)) p[n++] = mesh.point(v);
-    std::array<Point2, 3> q{Point2{p[0].x(), p[0].y()}, Point2{p[1].x(), p[1].y()}, Point2{p[2].x(), p[2].y()}};
-    const double area2 = edge_function(q[0], q[1], q[2]);
-    if (area2 == 0.0) continue;  // vertical in projection: its neighbours carry the crossing
-    if (area2 < 0.0) {
-      std::swap(q[1], q[2]);
-      std::swap(p[1], p[2]);
-    }
-    const double xmin = std::min({q[0].x, q[1].x, q[2].x}), xmax = std::max({q[0].x, q[1].x, q[2].x});
-    const double ymin = std::min({q[0].y, q[1].y, q[2].y}), ymax = std::max({q[0].y, q[1].y, q[2].y});
-    // Columns whose centre (origin + (i + 0.5) h) lies within the triangle's bounds.
-    const int i0 = std::max(0, static_cast<int>(std::ceil((xmin - origin.x()) / h - 0.5)));
-    const int i1 = std::min(dims[0] - 1, static_cast<int>(std::floor((xmax - origin.x()) / h - 0.5)));
-    const int j0 = std::max(0, static_cast<int>(std::ceil((ymin - origin.y()) / h - 0.5)));
-    const int j1 = std::min(dims[1] - 1, static_cast<int>(std::floor((ymax - origin.y()) / h - 0.5)));
-    for (int j = j0; j <= j1; ++j) {
-      for (int i = i0; i <= i1; ++i) {
-        const Point2 r{origin.x() + (i + 0.5) * h, origin.y() + (j + 0.5) * h};
-        const double w0 = edge_function(q[1], q[2], r);
-        const double w1 = edge_function(q[2], q[0], r);
-        const double w2 = edge_function(q[0], q[1], r);
-        if (!covers(w0, q[1], q[2]) || !covers(w1, q[2], q[0]) || !covers(w2, q[0], q[1])) continue;
-        const double z = (w0 * p[0].z() + w1 * p[1].z() + w2 * p[2].z()) / (w0 + w1 + w2);
-        crossings.push_back({static_cast<std::size_t>(i) + nx * static_cast<std::size_t>(j), z});
+  // The crossings of each chunk of faces, in face order: chunk after chunk, they are the crossings
+  // of the faces in order.
+  const std::size_t n_faces = mesh.n_faces();
+  const std::size_t face_chunks = std::min<std::size_t>(kVoxeliseChunks, n_faces);
+  std::vector<std::vector<Crossing>> crossings(face_chunks);
+  for_each_index(pool, face_chunks, [&](std::size_t chunk) {
+    std::vector<Crossing>& found = crossings[chunk];
+    found.reserve(2 * n_faces / face_chunks + 16);
+    for (std::size_t i = chunk * n_faces / face_chunks; i < (chunk + 1) * n_faces / face_chunks; ++i) {
+      const Mesh::FaceHandle f(static_cast<int>(i));
+      if (mesh.has_face_status() && mesh.status(f).deleted()) continue;
+      std::array<Vec3, 3> p;
+      int n = 0;
+      for (auto v : mesh.fv_range(f)) p[n++] = mesh.point(v);
+      std::array<Point2, 3> q{Point2{p[0].x(), p[0].y()}, Point2{p[1].x(), p[1].y()}, Point2{p[2].x(), p[2].y()}};
+      const double area2 = edge_function(q[0], q[1], q[2]);
+      if (area2 == 0.0) continue;  // vertical in projection: its neighbours carry the crossing
+      if (area2 < 0.0) {
+        std::swap(q[1], q[2]);
+        std::swap(p[1], p[2]);
+      }
+      const double xmin = std::min({q[0].x, q[1].x, q[2].x}), xmax = std::max({q[0].x, q[1].x, q[2].x});
+      const double ymin = std::min({q[0].y, q[1].y, q[2].y}), ymax = std::max({q[0].y, q[1].y, q[2].y});
+      // Columns whose centre (origin + (i + 0.5) h) lies within the triangle's bounds.
+      const int i0 = std::max(0, static_cast<int>(std::ceil((xmin - origin.x()) / h - 0.5)));
+      const int i1 = std::min(dims[0] - 1, static_cast<int>(std::floor((xmax - origin.x()) / h - 0.5)));
+      const int j0 = std::max(0, static_cast<int>(std::ceil((ymin - origin.y()) / h - 0.5)));
+      const int j1 = std::min(dims[1] - 1, static_cast<int>(std::floor((ymax - origin.y()) / h - 0.5)));
+      for (int j = j0; j <= j1; ++j) {
+        for (int c = i0; c <= i1; ++c) {
+          const Point2 r{origin.x() + (c + 0.5) * h, origin.y() + (j + 0.5) * h};
+          const double w0 = edge_function(q[1], q[2], r);
+          const double w1 = edge_function(q[2], q[0], r);
+          const double w2 = edge_function(q[0], q[1], r);
+          if (!covers(w0, q[1], q[2]) || !covers(w1, q[2], q[0]) || !covers(w2, q[0], q[1])) continue;
+          const double z = (w0 * p[0].z() + w1 * p[1].z() + w2 * p[2].z()) / (w0 + w1 + w2);
+          found.push_back({static_cast<std::size_t>(c) + nx * static_cast<std::size_t>(j), z});
+        }
       }
     }
-  }
+  });
 
   // Bucket the crossings by column (counting sort), then fill each column by parity.
   std::vector<std::size_t> start(columns + 1, 0);
-  for (const Crossing& c : crossings) ++start[c.column + 1];
+  for (const auto& found : crossings) {
+    for (const Crossing& c : found) ++start[c.column + 1];
+  }
   for (std::size_t c = 0; c < columns; ++c) start[c + 1] += start[c];
-  std::vector<double> z_sorted(crossings.size());
+  std::vector<double> z_sorted(start.back());
   {
     std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
-    for (const Crossing& c : crossings) z_sorted[cursor[c.column]++] = c.z;
+    for (const auto& found : crossings) {
+      for (const Crossing& c : found) z_sorted[cursor[c.column]++] = c.z;
+    }
   }
   const std::size_t layer = columns;
   // A voxel is inside when an odd number of its column's crossings lie below its centre: those
@@ -144,18 +163,23 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution) {
     while (k < dims[2] && !(centre_z(k) > z)) ++k;
     return k;
   };
-  for (std::size_t column = 0; column < columns; ++column) {
-    const auto first = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column]);
-    const auto last = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column + 1]);
-    if (first == last) continue;
-    std::sort(first, last);
-    const std::ptrdiff_t count = last - first;
-    for (std::ptrdiff_t enter = 0; enter < count; enter += 2) {
-      const int from = first_above(first[enter]);
-      const int to = enter + 1 < count ? first_above(first[enter + 1]) : dims[2];
-      for (int k = from; k < to; ++k) grid.set(column + layer * static_cast<std::size_t>(k), std::int8_t{1});
+  // Columns are independent: each sorts its own crossings and sets its own voxels.
+  const std::size_t column_chunks = std::min<std::size_t>(kVoxeliseChunks, columns);
+  for_each_index(pool, column_chunks, [&](std::size_t chunk) {
+    for (std::size_t column = chunk * columns / column_chunks; column < (chunk + 1) * columns / column_chunks;
+         ++column) {
+      const auto first = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column]);
+      const auto last = z_sorted.begin() + static_cast<std::ptrdiff_t>(start[column + 1]);
+      if (first == last) continue;
+      std::sort(first, last);
+      const std::ptrdiff_t count = last - first;
+      for (std::ptrdiff_t enter = 0; enter < count; enter += 2) {
+        const int from = first_above(first[enter]);
+        const int to = enter + 1 < count ? first_above(first[enter + 1]) : dims[2];
+        for (int k = from; k < to; ++k) grid.set(column + layer * static_cast<std::size_t>(k), std::int8_t{1});
+      }
     }
-  }
+  });
   return grid;
 }
 

@@ -12,6 +12,8 @@
 
 namespace splitprint::core::partition {
 
+class TaskPool;
+
 using VoxelCoord = std::array<int, 3>;
 
 // A regular grid of cubic voxels; a voxel is inside (+1) when its centre is inside the mesh, else
@@ -58,8 +60,9 @@ class VoxelGrid {
 // Voxelises a closed mesh with `resolution` voxels along its longest side by parity along z columns:
 // each column's ray through the voxel centres is intersected with the triangles above/below it
 // (bucketed by their xy bounds), with a consistent tie rule so that a ray through a shared edge
-// counts exactly one crossing. Throws InvalidMesh for an empty or flat mesh.
-VoxelGrid voxelise(const Mesh& mesh, int resolution = 100);
+// counts exactly one crossing. Throws InvalidMesh for an empty or flat mesh. Faces and columns are
+// taken in chunks on `pool` (when given); the grid is the same either way.
+VoxelGrid voxelise(const Mesh& mesh, int resolution = 100, TaskPool* pool = nullptr);
 
 // The 26 offsets to a voxel's neighbours across faces, edges and corners.
 std::span<const VoxelCoord> neighbour_offsets26();
