@@ -127,23 +127,19 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     node->build_direction = hint;
     return {node};
   }
-  std::vector<NodePtr> pieces;
-  // Each piece's direction is an orientation search of its own, so the pieces are judged side by side.
-  std::vector<std::optional<Vec3>> directions(count);
+  // Each piece's direction is an orientation search of its own, so the pieces are judged side by
+  // side; measuring and copying each into its node goes with its judging.
+  std::vector<NodePtr> pieces(count);
   for_each_index(settings.ctx.pool, count, [&](std::size_t i) {
     const bool extracted = i == cut.extracted;
+    const Mesh& mesh = *cut.meshes[i];
     std::vector<Vec3> hints;
     if (extracted && proposal.build_direction) hints.push_back(*proposal.build_direction);
     // A remainder often prints from its new cap, or the way the parent would have.
     const double side = extracted ? proposal.extracted_side : -proposal.extracted_side;
     hints.push_back(Vec3(proposal.plane.normal * side));
-    directions[i] = printable_direction(*cut.meshes[i], hints, settings);
-  });
-  for (std::size_t i = 0; i < count; ++i) {
-    const bool extracted = i == cut.extracted;
-    const Mesh& mesh = *cut.meshes[i];
     auto node = std::make_shared<Node>();
-    node->build_direction = directions[i];
+    node->build_direction = printable_direction(mesh, hints, settings);
     node->volume = signed_volume(mesh);
     node->mesh = mesh;
     node->parent = parent;
@@ -152,8 +148,8 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     node->cut_id = cut_id;
     node->extracted_side = extracted ? proposal.extracted_side : 0;
     node->sibling_count = static_cast<int>(count);
-    pieces.push_back(std::move(node));
-  }
+    pieces[i] = std::move(node);
+  });
   return pieces;
 }
 
