@@ -56,6 +56,36 @@ TEST(TaskPool, ItsWorkerHelpsWhileACoreHasNoSearch) {
   EXPECT_EQ(threads.size(), 2u);
 }
 
+// The caller waits awake for a while, then asleep: a helper's call that outlasts that still counts,
+// and what it throws still reaches the caller.
+TEST(TaskPool, TheCallerWaitsForAHelperThatOutlastsItsWaitAwake) {
+  TaskPool pool(2);
+  const TaskPool::Searching one(&pool);
+  for (const auto helper_takes : {std::chrono::milliseconds(0), std::chrono::milliseconds(30)}) {
+    std::mutex mutex;
+    std::condition_variable started;
+    bool helper_started = false;
+    std::atomic<bool> helper_returned{false};
+    const std::thread::id caller = std::this_thread::get_id();
+    auto body = [&](std::size_t) {
+      std::unique_lock lock(mutex);
+      if (std::this_thread::get_id() == caller) {
+        // Hold the other index back from the caller until the worker has it.
+        started.wait_for(lock, std::chrono::seconds(10), [&] { return helper_started; });
+        return;
+      }
+      helper_started = true;
+      started.notify_all();
+      lock.unlock();
+      std::this_thread::sleep_for(helper_takes);
+      helper_returned = true;
+      throw std::runtime_error("from the helper");
+    };
+    EXPECT_THROW(pool.for_each_index(2, body), std::runtime_error);
+    EXPECT_TRUE(helper_returned.load());
+  }
+}
+
 TEST(TaskPool, KeepsToTheCallerWhileEveryCoreHasASearch) {
   TaskPool pool(2);
   const TaskPool::Searching one(&pool), two(&pool);

@@ -1,6 +1,7 @@
 #include "task_pool.hpp"
 
 #include <atomic>
+#include <chrono>
 #include <exception>
 
 namespace splitprint::core::partition {
@@ -11,7 +12,7 @@ struct TaskPool::Job {
   std::atomic<std::size_t> next{0};
   std::mutex mutex;
   std::condition_variable finished;
-  std::size_t done = 0;  // calls returned, under mutex
+  std::atomic<std::size_t> done{0};  // calls returned, counted under mutex
   std::exception_ptr failure;
 
   // Takes indices until none is left; the job's owner waits for `done` to reach n.
@@ -25,7 +26,7 @@ struct TaskPool::Job {
       }
       const std::lock_guard lock(mutex);
       if (thrown && !failure) failure = thrown;
-      if (++done == n) finished.notify_all();
+      if (done.fetch_add(1, std::memory_order_acq_rel) + 1 == n) finished.notify_all();
     }
   }
 };
@@ -53,6 +54,14 @@ TaskPool::~TaskPool() {
 
 void TaskPool::work() {
   for (;;) {
+    // While a core is free, wait a moment awake before sleeping: a sleeping worker takes 25-50 µs
+    // to wake after a notify, a good part of the short steps it helps with (a plane cut's two
+    // sides, one cell of a union), and the search asks again soon. With every core searching it
+    // sleeps at once, so as not to take time from them.
+    const auto awake_until = std::chrono::steady_clock::now() + kAwake;
+    while (queued_.load(std::memory_order_acquire) == 0 && searching_.load(std::memory_order_relaxed) < threads_ &&
+           std::chrono::steady_clock::now() < awake_until) {
+    }
     std::shared_ptr<Job> job;
     {
       std::unique_lock lock(mutex_);
@@ -60,6 +69,7 @@ void TaskPool::work() {
       if (queue_.empty()) return;  // stopping, nothing left
       job = std::move(queue_.front());
       queue_.pop_front();
+      queued_.store(queue_.size(), std::memory_order_release);
     }
     job->run();
   }
@@ -78,6 +88,7 @@ void TaskPool::for_each_index(std::size_t n, const std::function<void(std::size_
   {
     const std::lock_guard lock(mutex_);
     for (std::size_t i = 0; i < helpers; ++i) queue_.push_back(job);
+    queued_.store(queue_.size(), std::memory_order_release);
   }
   if (helpers == 1) {
     wake_.notify_one();
@@ -85,8 +96,14 @@ void TaskPool::for_each_index(std::size_t n, const std::function<void(std::size_
     wake_.notify_all();
   }
   job->run();
-  std::unique_lock lock(job->mutex);
-  job->finished.wait(lock, [&] { return job->done == n; });
+  // The helpers' last calls are waited for awake at first too, for the same reason.
+  const auto awake_until = std::chrono::steady_clock::now() + kAwake;
+  while (job->done.load(std::memory_order_acquire) < n && std::chrono::steady_clock::now() < awake_until) {
+  }
+  if (job->done.load(std::memory_order_acquire) < n) {
+    std::unique_lock lock(job->mutex);
+    job->finished.wait(lock, [&] { return job->done.load(std::memory_order_acquire) == n; });
+  }
   // A worker that takes the job later finds no index left and drops it; `body` is not touched then.
   if (job->failure) std::rethrow_exception(job->failure);
 }

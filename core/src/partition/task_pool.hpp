@@ -7,6 +7,7 @@
 #include <splitprint/core/plane_cut.hpp>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
@@ -49,8 +50,13 @@ class TaskPool {
   struct Job;
   void work();
 
+  // How long a worker stays awake for more work while a core is free, and a caller for the
+  // helpers to finish its calls.
+  static constexpr std::chrono::microseconds kAwake{1000};
+
   int threads_;
   std::atomic<int> searching_{0};
+  std::atomic<std::size_t> queued_{0};  // queue_.size(), readable without the mutex
   std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<std::shared_ptr<Job>> queue_;
