@@ -4,7 +4,8 @@
 // refinements), T-junction detection (voxelisation included), and, on the piece above a cut, the
 // usable bases and one base extraction (Algorithm 1 with the union of its sub-parts) from the
 // cut's cap, the bases the search meets most on curved models. The paper reports 3-7 s for its
-// voxelisation and tip detection per model.
+// voxelisation and tip detection per model. Also tip detection with the pool's worker helping (as
+// while one search thread is left alone), and the cost of handing a step to that worker.
 // Run: build-*/bench/bench_partition_procedures [--benchmark_filter=...]; models are read from
 // SPLITPRINT_SHARED_DIR/models (override with the environment variable of that name).
 
@@ -19,6 +20,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <optional>
 #include <string>
 
@@ -157,7 +159,31 @@ void BM_ExtractBase(benchmark::State& state, const std::string& relative) {
   state.counters["union_planes"] = static_cast<double>(union_planes);
 }
 
+// One step split in two on the pool while a core is free, each half 50 µs of work, after `idle_us`
+// of the caller's own work: the real time above 50 µs is what handing over and waiting cost.
+void BM_PoolStep(benchmark::State& state) {
+  const auto idle = std::chrono::microseconds(state.range(0));
+  partition::TaskPool pool(2);
+  const partition::TaskPool::Searching one(&pool);
+  auto busy = [](std::chrono::microseconds span) {
+    const auto until = std::chrono::steady_clock::now() + span;
+    while (std::chrono::steady_clock::now() < until) {
+    }
+  };
+  for (auto _ : state) {
+    state.PauseTiming();
+    busy(idle);
+    state.ResumeTiming();
+    pool.for_each_index(2, [&](std::size_t) { busy(std::chrono::microseconds(50)); });
+  }
+}
+
 void register_all() {
+  benchmark::RegisterBenchmark("pool_step/idle_us", BM_PoolStep)
+      ->Arg(100)
+      ->Arg(3000)
+      ->Unit(benchmark::kMicrosecond)
+      ->UseRealTime();
   for (const char* name : {"fertility", "hands", "helix", "homer", "horse", "knot", "octopus", "sculpture", "tree"}) {
     const std::string relative = std::string("paper/") + name + ".obj";
     benchmark::RegisterBenchmark(("voxelise/" + std::string(name)).c_str(), BM_Voxelise, relative)

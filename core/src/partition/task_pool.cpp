@@ -54,10 +54,10 @@ TaskPool::~TaskPool() {
 
 void TaskPool::work() {
   for (;;) {
-    // While a core is free, wait a moment awake before sleeping: a sleeping worker takes 25-50 µs
-    // to wake after a notify, a good part of the short steps it helps with (a plane cut's two
-    // sides, one cell of a union), and the search asks again soon. With every core searching it
-    // sleeps at once, so as not to take time from them.
+    // While a core is free, wait up to kAwake awake before sleeping: a sleeping worker took 25-50 µs
+    // to start after a notify, a good part of the short steps it helps with (a plane cut's two
+    // sides, one cell of a union), and the search hands over the next soon. With every core
+    // searching it sleeps at once, so as not to take time from the searches.
     const auto awake_until = std::chrono::steady_clock::now() + kAwake;
     while (queued_.load(std::memory_order_acquire) == 0 && searching_.load(std::memory_order_relaxed) < threads_ &&
            std::chrono::steady_clock::now() < awake_until) {
