@@ -31,6 +31,18 @@ struct TaskPool::Job {
   }
 };
 
+namespace {
+
+// Waits awake until `stop` holds or `span` has passed.
+template <typename Stop>
+void wait_awake(std::chrono::microseconds span, Stop stop) {
+  const auto until = std::chrono::steady_clock::now() + span;
+  while (!stop() && std::chrono::steady_clock::now() < until) {
+  }
+}
+
+}  // namespace
+
 TaskPool::TaskPool(int threads) : threads_(threads) {
   for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
 }
@@ -58,10 +70,9 @@ void TaskPool::work() {
     // to start after a notify, a good part of the short steps it helps with (a plane cut's two
     // sides, one cell of a union), and the search hands over the next soon. With every core
     // searching it sleeps at once, so as not to take time from the searches.
-    const auto awake_until = std::chrono::steady_clock::now() + kAwake;
-    while (queued_.load(std::memory_order_acquire) == 0 && searching_.load(std::memory_order_relaxed) < threads_ &&
-           std::chrono::steady_clock::now() < awake_until) {
-    }
+    wait_awake(kAwake, [&] {
+      return queued_.load(std::memory_order_acquire) > 0 || searching_.load(std::memory_order_relaxed) >= threads_;
+    });
     std::shared_ptr<Job> job;
     {
       std::unique_lock lock(mutex_);
@@ -97,9 +108,7 @@ void TaskPool::for_each_index(std::size_t n, const std::function<void(std::size_
   }
   job->run();
   // The helpers' last calls are waited for awake at first too, for the same reason.
-  const auto awake_until = std::chrono::steady_clock::now() + kAwake;
-  while (job->done.load(std::memory_order_acquire) < n && std::chrono::steady_clock::now() < awake_until) {
-  }
+  wait_awake(kAwake, [&] { return job->done.load(std::memory_order_acquire) == n; });
   if (job->done.load(std::memory_order_acquire) < n) {
     std::unique_lock lock(job->mutex);
     job->finished.wait(lock, [&] { return job->done.load(std::memory_order_acquire) == n; });

@@ -118,7 +118,7 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution, TaskPool* pool) {
       }
       const double xmin = std::min({q[0].x, q[1].x, q[2].x}), xmax = std::max({q[0].x, q[1].x, q[2].x});
       const double ymin = std::min({q[0].y, q[1].y, q[2].y}), ymax = std::max({q[0].y, q[1].y, q[2].y});
-      // Columns whose centre (origin + (i + 0.5) h) lies within the triangle's bounds.
+      // Columns whose centre (origin + (c + 0.5) h) lies within the triangle's bounds.
       const int i0 = std::max(0, static_cast<int>(std::ceil((xmin - origin.x()) / h - 0.5)));
       const int i1 = std::min(dims[0] - 1, static_cast<int>(std::floor((xmax - origin.x()) / h - 0.5)));
       const int j0 = std::max(0, static_cast<int>(std::ceil((ymin - origin.y()) / h - 0.5)));
