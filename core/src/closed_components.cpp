@@ -16,58 +16,54 @@ int prev_halfedge(int h) { return h % 3 == 0 ? h + 2 : h - 1; }
 int next_halfedge(int h) { return h % 3 == 2 ? h - 2 : h + 1; }
 
 // scratch.opposite[h] for every halfedge: `known`'s where it has one (if given), the others found
-// through a per-vertex list of the outgoing halfedges still unpaired.
+// through a per-vertex list of the outgoing halfedges still unpaired. A plane cut leaves few of those,
+// so they are listed first and only the list is walked.
 void pair_halfedges(std::size_t n_points, const Triangles& tris, const std::vector<int>* known,
                     ComponentScratch& scratch) {
-  const int n_tris = static_cast<int>(tris.size());
   auto& opposite = scratch.opposite;
   if (known != nullptr) {
     opposite.assign(known->begin(), known->end());
   } else {
     opposite.assign(tris.size() * 3, -1);
   }
+  auto& unpaired = scratch.unpaired;
+  unpaired.clear();
+  for (std::size_t h = 0; h < opposite.size(); ++h) {
+    if (opposite[h] < 0) unpaired.push_back(static_cast<int>(h));
+  }
+  auto from = [&](int h) { return tris[static_cast<std::size_t>(h / 3)][static_cast<std::size_t>(h % 3)]; };
+  auto to = [&](int h) { return tris[static_cast<std::size_t>(h / 3)][static_cast<std::size_t>((h + 1) % 3)]; };
   auto& first_out = scratch.first_out;
   first_out.assign(n_points + 1, 0);
-  for (int t = 0; t < n_tris; ++t) {
-    for (int k = 0; k < 3; ++k) {
-      if (opposite[3 * t + k] < 0) ++first_out[tris[t][k] + 1];
-    }
-  }
+  for (int h : unpaired) ++first_out[from(h) + 1];
   std::partial_sum(first_out.begin(), first_out.end(), first_out.begin());
   auto& outgoing = scratch.outgoing;
-  outgoing.resize(static_cast<std::size_t>(first_out.back()));
-  for (int t = 0; t < n_tris; ++t) {
-    // first_out[v] serves as v's fill cursor and ends up at v's end...
-    for (int k = 0; k < 3; ++k) {
-      if (opposite[3 * t + k] < 0) outgoing[first_out[tris[t][k]]++] = {tris[t][(k + 1) % 3], 3 * t + k};
-    }
-  }
+  outgoing.resize(unpaired.size());
+  // first_out[v] serves as v's fill cursor and ends up at v's end...
+  for (int h : unpaired) outgoing[first_out[from(h)]++] = {to(h), h};
   // ...so shifting it back one vertex restores the starts.
   for (std::size_t v = n_points; v > 0; --v) first_out[v] = first_out[v - 1];
   first_out[0] = 0;
 
-  for (int t = 0; t < n_tris; ++t) {
-    for (int k = 0; k < 3; ++k) {
-      const int h = 3 * t + k;
-      if (opposite[h] >= 0) continue;
-      const int a = tris[t][k];
-      const int b = tris[t][(k + 1) % 3];
-      int found = -1;
-      for (int i = first_out[b]; i < first_out[b + 1]; ++i) {
-        if (outgoing[i].to != a) continue;
-        if (found >= 0 || opposite[outgoing[i].halfedge] >= 0) {
-          throw InvalidMesh("the cut produced an edge shared by more than two faces or traversed twice "
-                            "the same way: the input mesh is not an oriented 2-manifold");
-        }
-        found = outgoing[i].halfedge;
+  for (int h : unpaired) {
+    if (opposite[h] >= 0) continue;
+    const int a = from(h);
+    const int b = to(h);
+    int found = -1;
+    for (int i = first_out[b]; i < first_out[b + 1]; ++i) {
+      if (outgoing[i].to != a) continue;
+      if (found >= 0 || opposite[outgoing[i].halfedge] >= 0) {
+        throw InvalidMesh("the cut produced an edge shared by more than two faces or traversed twice "
+                          "the same way: the input mesh is not an oriented 2-manifold");
       }
-      if (found < 0) {
-        throw InvalidMesh("the cut produced an open edge: the input mesh is not closed and "
-                          "consistently oriented");
-      }
-      opposite[h] = found;
-      opposite[found] = h;
+      found = outgoing[i].halfedge;
     }
+    if (found < 0) {
+      throw InvalidMesh("the cut produced an open edge: the input mesh is not closed and "
+                        "consistently oriented");
+    }
+    opposite[h] = found;
+    opposite[found] = h;
   }
 }
 

@@ -18,6 +18,7 @@ struct ComponentScratch {
     int to;
     int halfedge;
   };
+  std::vector<int> unpaired;  // halfedges without a known opposite
   std::vector<int> first_out;
   std::vector<Outgoing> outgoing;
   std::vector<int> opposite;
