@@ -181,8 +181,9 @@ std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx);
 // best refined towards their limiting faces.
 std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng);
 // The coarse voxel grid extract_tip measures a candidate's volume on: a piece's tips can share one.
+// Voxelised in chunks on `pool` when given (the same grid).
 class TipVolumeGrid;
-std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part);
+std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part, TaskPool* pool = nullptr);
 std::optional<CutProposal> extract_tip(const Mesh& part, const FaceGraph& graph, const Tip& tip,
                                        const TipVolumeGrid& volumes, const ProcedureContext& ctx, Rng& rng);
 

@@ -291,7 +291,7 @@ class Search {
         if (!known.tips) {
           known.tips = detect_tips(part.mesh, settings_.ctx);
           known.tip_extractions.resize(known.tips->size());
-          if (!known.tips->empty()) known.tip_volumes = tip_volume_grid(part.mesh);
+          if (!known.tips->empty()) known.tip_volumes = tip_volume_grid(part.mesh, settings_.ctx.pool);
         }
         primitives.tips = shuffled_indices(known.tips->size(), rng_);
         primitives.tips_detected = true;

@@ -246,7 +246,7 @@ struct TipCandidate {
 // The coarse grid SideVolume floods and its inside runs along x, built once per piece: every tip of
 // the piece measures its candidates on it. Only SideVolume reads it (the header names the type).
 struct TipVolumeGrid {
-  explicit TipVolumeGrid(const Mesh& part) : grid(voxelise(part, kVolumeResolution)) {
+  TipVolumeGrid(const Mesh& part, TaskPool* pool) : grid(voxelise(part, kVolumeResolution, pool)) {
     const VoxelCoord& d = grid.dims();
     row_first_run.reserve(static_cast<std::size_t>(d[1]) * d[2] + 1);
     for (int z = 0; z < d[2]; ++z) {
@@ -390,10 +390,12 @@ std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx) {
   return tips_in_grid(voxelise(part, kResolution, ctx.pool), ctx.pool);
 }
 
-std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part) { return std::make_shared<const TipVolumeGrid>(part); }
+std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part, TaskPool* pool) {
+  return std::make_shared<const TipVolumeGrid>(part, pool);
+}
 
 std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng) {
-  return extract_tip(part, FaceGraph(part), tip, *tip_volume_grid(part), ctx, rng);
+  return extract_tip(part, FaceGraph(part), tip, *tip_volume_grid(part, ctx.pool), ctx, rng);
 }
 
 std::optional<CutProposal> extract_tip(const Mesh& part, const FaceGraph& graph, const Tip& tip,
