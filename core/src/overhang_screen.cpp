@@ -163,46 +163,70 @@ double OverhangScreen::violation_lower_bound(const Vec3& d) { return lower_bound
 
 double OverhangScreen::full_violation_lower_bound(const Vec3& d) { return lower_bound(d, false); }
 
+void OverhangScreen::remember_witness(const Vec3& d) {
+  if (witnesses_.size() < kWitnesses) {
+    witnesses_.push_back({d, counted_});
+  } else {
+    Witness& oldest = witnesses_[next_witness_];
+    oldest.direction = d;
+    oldest.faces.swap(counted_);
+    next_witness_ = (next_witness_ + 1) % kWitnesses;
+  }
+}
+
 double OverhangScreen::lower_bound(const Vec3& d, bool stop_early) {
-  // First the face that ruled out the last direction, judged by its own extent along d (the bed is
-  // no higher than its lowest corner), which needs no pass over the vertices: in strict mode this
-  // alone rules out most directions.
-  if (stop_early && witness_ < faces_.size()) {
-    const Face& face = faces_[witness_];
-    if (face.unit_normal.dot(d) < cos_limit_) {
-      const auto& c = face.corner;
-      const double h0 = d.dot(points_[static_cast<std::size_t>(c[0])]);
-      const double h1 = d.dot(points_[static_cast<std::size_t>(c[1])]);
-      const double h2 = d.dot(points_[static_cast<std::size_t>(c[2])]);
-      if (std::max({h0, h1, h2}) - std::min({h0, h1, h2}) > judged_above_ && rules_out(face.area)) return face.area;
+  // First the faces that ruled out the nearest direction ruled out lately (neighbouring directions
+  // usually share them), judged against their own lowest corner instead of the mesh's: the bed is no
+  // higher, so this counts no face the full count would not, and it needs no pass over the vertices.
+  if (stop_early && !witnesses_.empty()) {
+    std::size_t nearest = 0;
+    double nearest_dot = -std::numeric_limits<double>::infinity();
+    for (std::size_t w = 0; w < witnesses_.size(); ++w) {
+      const double dot = witnesses_[w].direction.dot(d);
+      if (dot > nearest_dot) {
+        nearest = w;
+        nearest_dot = dot;
+      }
     }
+    // One pass for each face's highest corner and the lowest of all corners; then the count.
+    double lowest_corner = std::numeric_limits<double>::infinity();
+    highest_corners_.clear();
+    for (std::size_t i : witnesses_[nearest].faces) {
+      const Face& face = faces_[i];
+      const double h0 = d.dot(points_[static_cast<std::size_t>(face.corner[0])]);
+      const double h1 = d.dot(points_[static_cast<std::size_t>(face.corner[1])]);
+      const double h2 = d.dot(points_[static_cast<std::size_t>(face.corner[2])]);
+      lowest_corner = std::min({lowest_corner, h0, h1, h2});
+      highest_corners_.push_back(face.unit_normal.dot(d) < cos_limit_ ? std::max({h0, h1, h2})
+                                                                       : -std::numeric_limits<double>::infinity());
+    }
+    double bound = 0.0;
+    const std::vector<std::size_t>& faces = witnesses_[nearest].faces;
+    for (std::size_t k = 0; k < faces.size(); ++k) {
+      if (highest_corners_[k] > lowest_corner + judged_above_) bound += faces_[faces[k]].area;
+    }
+    if (rules_out(bound)) return bound;
   }
   const double lowest = lowest_height(d);
   const double judged_from = lowest + judged_above_;
   double bound = 0.0;
-  // Adds the face's area when it is beyond θcrit and certainly judged; true once d is ruled out.
-  auto count = [&](std::size_t i) {
+  counted_.clear();
+  bool ruled_out = false;
+  for (std::size_t i = 0; i < faces_.size(); ++i) {
     const Face& face = faces_[i];
-    if (face.unit_normal.dot(d) >= cos_limit_) return false;
+    if (face.unit_normal.dot(d) >= cos_limit_) continue;
     // Judged unless every corner lies in the bed's exempt band.
     bool judged = false;
     for (int c : face.corner) judged = judged || d.dot(points_[static_cast<std::size_t>(c)]) > judged_from;
-    if (!judged) return false;
+    if (!judged) continue;
     bound += face.area;
-    return stop_early && rules_out(bound);
-  };
-  std::size_t skip = faces_.size();
-  if (stop_early && witness_ < faces_.size()) {
-    skip = witness_;
-    if (count(witness_)) return bound;
+    if (!stop_early) continue;
+    counted_.push_back(i);
+    ruled_out = ruled_out || rules_out(bound);
+    // Counting on past the point of ruling d out gives the witness a margin for its neighbours.
+    if (ruled_out && counted_.size() >= kWitnessFaces && bound >= kWitnessMargin * allowed_) break;
   }
-  for (std::size_t i = 0; i < faces_.size(); ++i) {
-    if (i == skip) continue;
-    if (count(i)) {
-      witness_ = i;
-      return bound;
-    }
-  }
+  if (ruled_out) remember_witness(d);
   return bound;
 }
 

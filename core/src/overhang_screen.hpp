@@ -53,8 +53,22 @@ class OverhangScreen {
   double cos_limit_ = 0.0;
   double judged_above_ = 0.0;  // a face with a corner this far above the bed is judged
   double allowed_ = 0.0;       // check_printable's allowed weighted area; 0 means strict
-  // The face that ruled out the last direction: neighbouring directions usually share it.
-  std::size_t witness_ = 0;
+  // The faces that ruled out each of the last kWitnesses directions ruled out by a full count (the
+  // oldest replaced first), and the faces counted so far for this one. The count goes on past the
+  // point of ruling a direction out, to kWitnessMargin times the allowed area and kWitnessFaces
+  // faces, so that the witness still rules out its neighbours.
+  struct Witness {
+    Vec3 direction;
+    std::vector<std::size_t> faces;
+  };
+  static constexpr std::size_t kWitnesses = 34;
+  static constexpr std::size_t kWitnessFaces = 4;
+  static constexpr double kWitnessMargin = 3.0;
+  void remember_witness(const Vec3& d);
+  std::vector<Witness> witnesses_;
+  std::size_t next_witness_ = 0;
+  std::vector<std::size_t> counted_;
+  std::vector<double> highest_corners_;  // per face of the witness tried, or -inf if not beyond θcrit
 };
 
 }  // namespace splitprint::core

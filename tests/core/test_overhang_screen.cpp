@@ -11,7 +11,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 
 namespace splitprint::core {
@@ -71,6 +73,82 @@ TEST(OverhangScreen, LowestHeightIsTheLowestVertexInEveryDirection) {
       EXPECT_EQ(screen.lowest_height(d), lowest) << model << " direction " << d.transpose();
     }
   }
+}
+
+// Each direction screened in turn by one screen, and by a screen that has seen no other; returns how
+// many of them the screen ruled out.
+int compare_with_fresh_screens(const Mesh& mesh, double theta, const PrintabilityTolerance& tolerance,
+                               const std::vector<Vec3>& directions, const std::string& name) {
+  OverhangScreen screen(mesh, theta, tolerance);
+  int ruled_out = 0;
+  for (const Vec3& d : directions) {
+    OverhangScreen fresh(mesh, theta, tolerance);
+    const bool out = screen.rules_out(screen.violation_lower_bound(d));
+    EXPECT_EQ(out, fresh.rules_out(fresh.violation_lower_bound(d))) << name << " direction " << d.transpose();
+    ruled_out += out;
+  }
+  return ruled_out;
+}
+
+// Small random steps from `from`.
+std::vector<Vec3> random_walk(const Vec3& from, double step, int count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss;
+  std::vector<Vec3> walk;
+  Vec3 d = from;
+  for (int i = 0; i < count; ++i) {
+    d = Vec3(d + step * Vec3(gauss(rng), gauss(rng), gauss(rng))).normalized();
+    walk.push_back(d);
+  }
+  return walk;
+}
+
+// Directions tilted from +z by tilt_deg ± swing_deg, the tilt swinging back and forth while the
+// azimuth turns slowly: each direction near the last, in and out of a range of tilts.
+std::vector<Vec3> swinging_tilts(double tilt_deg, double swing_deg, int count) {
+  std::vector<Vec3> directions;
+  for (int i = 0; i < count; ++i) {
+    const double tilt = (tilt_deg + swing_deg * std::sin(0.7 * i)) * std::numbers::pi / 180.0;
+    const double azimuth = 0.05 * i;
+    directions.emplace_back(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth), std::cos(tilt));
+  }
+  return directions;
+}
+
+TEST(OverhangScreen, WitnessesOfNearbyDirectionsDecideAsAFreshScreenDoes) {
+  // A screen tries first the faces that ruled out the nearest of the directions it ruled out lately.
+  // Along the golden-angle spiral the direction search walks, and along random walks of small steps,
+  // each direction must be ruled out exactly when a screen that has seen no other is.
+  std::vector<Vec3> spiral;
+  constexpr int kSpiral = 300;
+  const double golden_angle = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < kSpiral; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / kSpiral;
+    const double r = std::sqrt(1.0 - z * z);
+    spiral.emplace_back(r * std::cos(golden_angle * i), r * std::sin(golden_angle * i), z);
+  }
+  std::vector<Vec3> directions = spiral;
+  const std::vector<Vec3> walk = random_walk(-Vec3::UnitZ(), 0.05, 100, 5);
+  directions.insert(directions.end(), walk.begin(), walk.end());
+  for (const char* model : {"models/paper/fertility.obj", "models/paper/octopus.obj", "models/cad/bracket.stl"}) {
+    const Mesh mesh = load_mesh(test::shared_path(model)).mesh;
+    const double size = bounding_box(mesh).longest_side();
+    compare_with_fresh_screens(mesh, 150, PrintabilityTolerance::strict(), directions, model);
+    compare_with_fresh_screens(mesh, 150, PrintabilityTolerance::paper(size), directions, model);
+  }
+  // A cone on its tip, its sides 30° off vertical, prints from directions up to 15° off its axis at
+  // θcrit 135°, and from none further off: a witness must not count faces that no longer overhang,
+  // nor faces in the bed's band (a slab on its face, a little tilted, with the paper's tolerance).
+  const Mesh cone = test::downward_cone(10, 17.32, 48);
+  const std::vector<Vec3> around_axis = swinging_tilts(15, 6, 400);
+  const int cone_out = compare_with_fresh_screens(cone, 135, PrintabilityTolerance::strict(), around_axis, "cone");
+  EXPECT_GT(cone_out, 0);
+  EXPECT_LT(cone_out, static_cast<int>(around_axis.size()));
+  const Mesh slab = test::box(30, 20, 2);
+  const std::vector<Vec3> near_up = swinging_tilts(1, 1, 300);
+  const int slab_out = compare_with_fresh_screens(slab, 135, PrintabilityTolerance::paper(30), near_up, "slab");
+  EXPECT_GT(slab_out, 0);
+  EXPECT_LT(slab_out, static_cast<int>(near_up.size()));
 }
 
 TEST(OverhangScreen, RulesOutOverhangsAndPassesABoxOnAFace) {
