@@ -189,9 +189,10 @@ double OverhangScreen::lower_bound(const Vec3& d, bool stop_early) {
       }
     }
     // One pass for each face's highest corner and the lowest of all corners; then the count.
+    const std::vector<std::size_t>& faces = witnesses_[nearest].faces;
     double lowest_corner = std::numeric_limits<double>::infinity();
     highest_corners_.clear();
-    for (std::size_t i : witnesses_[nearest].faces) {
+    for (std::size_t i : faces) {
       const Face& face = faces_[i];
       const double h0 = d.dot(points_[static_cast<std::size_t>(face.corner[0])]);
       const double h1 = d.dot(points_[static_cast<std::size_t>(face.corner[1])]);
@@ -201,7 +202,6 @@ double OverhangScreen::lower_bound(const Vec3& d, bool stop_early) {
                                                                        : -std::numeric_limits<double>::infinity());
     }
     double bound = 0.0;
-    const std::vector<std::size_t>& faces = witnesses_[nearest].faces;
     for (std::size_t k = 0; k < faces.size(); ++k) {
       if (highest_corners_[k] > lowest_corner + judged_above_) bound += faces_[faces[k]].area;
     }
