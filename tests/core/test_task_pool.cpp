@@ -1,5 +1,5 @@
 // The partitioner's task pool: every index once, the first exception back to the caller, and its
-// worker only where a core has no search thread.
+// worker only where a core has no search thread; launched tasks on threads it keeps.
 
 #include "../../core/src/partition/task_pool.hpp"
 
@@ -93,6 +93,43 @@ TEST(TaskPool, KeepsToTheCallerWhileEveryCoreHasASearch) {
   pool.for_each_index(200, [&](std::size_t) { threads.insert(std::this_thread::get_id()); });  // one thread: no lock
   ASSERT_EQ(threads.size(), 1u);
   EXPECT_EQ(*threads.begin(), std::this_thread::get_id());
+}
+
+// Launched tasks: each result and exception reaches its future, a task that launches another and
+// waits for it gets a thread for it, and a thread whose task ended takes the next one.
+TEST(TaskPool, LaunchedTasksRunOnThreadsItKeeps) {
+  TaskPool pool(2);
+  auto answer = pool.launch([] { return 42; });
+  EXPECT_EQ(answer.get(), 42);
+  auto failing = pool.launch([]() -> int { throw std::runtime_error("launched"); });
+  EXPECT_THROW(failing.get(), std::runtime_error);
+
+  // Two tasks waiting for each other can only finish on two threads, both started on demand.
+  std::mutex mutex;
+  std::condition_variable both;
+  int started = 0;
+  auto meet = [&] {
+    std::unique_lock lock(mutex);
+    ++started;
+    both.notify_all();
+    return both.wait_for(lock, std::chrono::seconds(10), [&] { return started == 2; });
+  };
+  auto outer = pool.launch([&] {
+    auto inner = pool.launch(meet);
+    const bool met = meet();
+    return met && inner.get();
+  });
+  EXPECT_TRUE(outer.get());
+
+  // One task at a time: each runs on one of the two threads started above (a result is handed over
+  // once its thread is free again).
+  std::set<std::thread::id> seen;
+  for (int i = 0; i < 20; ++i) seen.insert(pool.launch([] { return std::this_thread::get_id(); }).get());
+  EXPECT_LE(seen.size(), 2u);
+  EXPECT_EQ(seen.count(std::this_thread::get_id()), 0u);
+
+  // Without a pool, a thread of its own.
+  EXPECT_NE(launch(nullptr, [] { return std::this_thread::get_id(); }).get(), std::this_thread::get_id());
 }
 
 TEST(TaskPool, WithoutAPoolALoop) {

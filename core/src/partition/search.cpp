@@ -640,7 +640,7 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
   for (int t = 0; t < threads; ++t) {
     SearchSettings settings = base_settings;
     settings.cut_budget = budget / threads + (t < budget % threads ? 1 : 0);
-    searches.push_back(std::async(std::launch::async, [settings, &roots, &monitor, seed = options.seed, t, stream] {
+    searches.push_back(launch(base_settings.ctx.pool, [settings, &roots, &monitor, seed = options.seed, t, stream] {
       // The whole model's search (stream 0) keeps the sequences it had before subtree searches existed.
       std::vector<std::uint32_t> words{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
                                        static_cast<std::uint32_t>(t)};
@@ -775,7 +775,7 @@ std::vector<AloneOutcome> search_alone_at_once(const std::vector<AloneSearch>& s
         return !cancelled.load();
       };
     }
-    running.push_back(std::async(std::launch::async, [&searches, &own_options, j, report] {
+    running.push_back(launch(searches[j].settings.ctx.pool, [&searches, &own_options, j, report] {
       const AloneSearch& search = searches[j];
       AloneOutcome outcome;
       PartitionResult counted;

@@ -57,11 +57,47 @@ TaskPool::Searching::~Searching() {
 
 TaskPool::~TaskPool() {
   {
+    const std::lock_guard lock(launch_mutex_);
+    stopping_searches_ = true;
+  }
+  launched_.notify_all();
+  for (std::thread& t : search_threads_) t.join();
+  {
     const std::lock_guard lock(mutex_);
     stopping_ = true;
   }
   wake_.notify_all();
   for (std::thread& t : workers_) t.join();
+}
+
+void TaskPool::launch_job(LaunchedJob job) {
+  const std::lock_guard lock(launch_mutex_);
+  launch_queue_.push_back(std::move(job));
+  if (launch_queue_.size() > idle_) {
+    ++idle_;  // the new thread, counted idle until it takes a task
+    search_threads_.emplace_back([this] { search_thread(); });
+  } else {
+    launched_.notify_one();
+  }
+}
+
+void TaskPool::search_thread() {
+  std::unique_lock lock(launch_mutex_);
+  for (;;) {
+    launched_.wait(lock, [&] { return stopping_searches_ || !launch_queue_.empty(); });
+    if (launch_queue_.empty()) return;  // stopping, nothing left
+    LaunchedJob job = std::move(launch_queue_.front());
+    launch_queue_.pop_front();
+    --idle_;
+    lock.unlock();
+    const std::function<void()> hand_over = job();  // never throws: a failure is handed over too
+    job = nullptr;
+    lock.lock();
+    ++idle_;
+    lock.unlock();
+    hand_over();
+    lock.lock();
+  }
 }
 
 void TaskPool::work() {

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <deque>
 #include <functional>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -34,6 +35,29 @@ class TaskPool {
   // thread, the workers would only take time from them, and the calls stay on the calling thread.
   void for_each_index(std::size_t n, const std::function<void(std::size_t)>& body);
 
+  // Runs `task` on one of the pool's search threads, which are started as needed and kept until
+  // the pool ends, rather than on a thread started for it: a thread's scratch memory (its
+  // thread_local buffers, its malloc arena's pages) then outlives the task, where each fresh thread
+  // faulted all of it in again. A task may launch further tasks; a thread is started whenever
+  // none is idle, so none waits for another to finish.
+  template <typename Task>
+  auto launch(Task task) -> std::future<decltype(task())> {
+    using Result = decltype(task());
+    auto promise = std::make_shared<std::promise<Result>>();
+    auto result = promise->get_future();
+    // The task's result is handed over only once its thread counts itself idle again, so a caller
+    // that waited for it finds that thread free for its next task.
+    launch_job([task = std::move(task), promise]() mutable -> std::function<void()> {
+      try {
+        auto value = std::make_shared<Result>(task());
+        return [promise, value] { promise->set_value(std::move(*value)); };
+      } catch (...) {
+        return [promise, failure = std::current_exception()] { promise->set_exception(failure); };
+      }
+    });
+    return result;
+  }
+
   // Marks a search thread at work for its lifetime (no-op without a pool).
   class Searching {
    public:
@@ -49,6 +73,10 @@ class TaskPool {
  private:
   struct Job;
   void work();
+  // A launched task: it runs the task and returns the step that hands its result over.
+  using LaunchedJob = std::function<std::function<void()>()>;
+  void launch_job(LaunchedJob job);
+  void search_thread();
 
   // How long a worker stays awake for more work while a core is free, and a caller for the
   // helpers to finish its calls.
@@ -62,7 +90,22 @@ class TaskPool {
   std::deque<std::shared_ptr<Job>> queue_;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
+  // The launched tasks not yet taken, and the search threads; idle_ counts those free to take one
+  // (never fewer than the tasks queued).
+  std::mutex launch_mutex_;
+  std::condition_variable launched_;
+  std::deque<LaunchedJob> launch_queue_;
+  std::size_t idle_ = 0;
+  bool stopping_searches_ = false;
+  std::vector<std::thread> search_threads_;
 };
+
+// pool->launch(task), or std::async on a thread of its own when there is no pool.
+template <typename Task>
+auto launch(TaskPool* pool, Task task) -> std::future<decltype(task())> {
+  if (pool != nullptr) return pool->launch(std::move(task));
+  return std::async(std::launch::async, std::move(task));
+}
 
 // for_each_index on `pool`, or a plain loop when there is none.
 void for_each_index(TaskPool* pool, std::size_t n, const std::function<void(std::size_t)>& body);

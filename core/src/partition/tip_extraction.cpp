@@ -33,14 +33,21 @@ constexpr double kMaxRotationDeg = 15.0;
 double radians(double deg) { return deg * std::numbers::pi / 180.0; }
 double degrees(double rad) { return rad * 180.0 / std::numbers::pi; }
 
+// Makes `buffer` hold at least n values. The detector's buffers are written before they are read,
+// so they only ever grow: resizing them to each grid's size zero-filled megabytes whenever a larger
+// piece followed a smaller one.
+void grow_to(std::vector<std::int8_t>& buffer, std::size_t n) {
+  if (buffer.size() < n) buffer.resize(n);
+}
+
 // Σ of the 27 samples {c + step·(a,b,c) : a,b,c ∈ {-1,0,1}}, samples beyond the grid reading -1;
 // computed separably, one axis at a time. The sums lie in [-27, 27], so bytes hold them: the passes
 // run over a quarter of the memory ints would take. The sums go to `sums`, `work` holds the middle
 // pass; the levels reuse both.
 void dilated_box_sum(const VoxelGrid& grid, int step, std::vector<std::int8_t>& sums, std::vector<std::int8_t>& work) {
   const VoxelCoord& n = grid.dims();
-  sums.resize(grid.size());
-  work.resize(grid.size());
+  grow_to(sums, grid.size());
+  grow_to(work, grid.size());
   const std::array<const std::int8_t*, 3> source{grid.values().data(), sums.data(), work.data()};
   const std::array<std::int8_t*, 3> target{sums.data(), work.data(), sums.data()};
   int outside = -1;  // the value of one out-of-grid sample after the axes summed so far
@@ -118,8 +125,8 @@ std::vector<Tip> tips_in_grid(const VoxelGrid& grid, TaskPool* pool) {
   auto& sums = sums_store;
   auto& work = work_store;
   auto& inside = inside_store;
-  best_sum.resize(size);
-  best_level.resize(size);
+  grow_to(best_sum, size);
+  grow_to(best_level, size);
   // Only inside voxels respond, and they are a fraction of the grid: the passes after the box sums
   // visit them alone, in index order.
   inside.clear();

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 
 namespace splitprint::core::partition {
@@ -195,18 +196,61 @@ std::span<const VoxelCoord> neighbour_offsets26() {
   return offsets;
 }
 
+namespace {
+
+// The stamp arrays of walks that ended, for the next walks: every T-junction detection walks a new
+// grid, and a fresh array of a few megabytes cost page faults and the kernel's zeroing each time.
+// A few are kept: one per walk that can be at work at once.
+class StampArrays {
+ public:
+  std::vector<std::uint16_t> take() {
+    const std::lock_guard lock(mutex_);
+    if (free_.empty()) return {};
+    std::vector<std::uint16_t> stamps = std::move(free_.back());
+    free_.pop_back();
+    return stamps;
+  }
+  void give_back(std::vector<std::uint16_t>&& stamps) {
+    const std::lock_guard lock(mutex_);
+    if (free_.size() < kKept) free_.push_back(std::move(stamps));
+  }
+
+ private:
+  static constexpr std::size_t kKept = 4;
+  std::mutex mutex_;
+  std::vector<std::vector<std::uint16_t>> free_;
+};
+
+StampArrays& stamp_arrays() {
+  static StampArrays arrays;
+  return arrays;
+}
+
+}  // namespace
+
 ShellWalk::ShellWalk(const VoxelGrid& grid)
-    : padded_{grid.dims()[0] + 2, grid.dims()[1] + 2, grid.dims()[2] + 2} {
+    : padded_{grid.dims()[0] + 2, grid.dims()[1] + 2, grid.dims()[2] + 2}, stamp_(stamp_arrays().take()) {
   const auto px = static_cast<std::size_t>(padded_[0]);
-  const auto pxy = px * static_cast<std::size_t>(padded_[1]);
-  stamp_.assign(pxy * static_cast<std::size_t>(padded_[2]), kOutside);
+  const auto py = static_cast<std::size_t>(padded_[1]);
+  const auto pz = static_cast<std::size_t>(padded_[2]);
+  const auto pxy = px * py;
+  // Every stamp is written once, row by row: the padding and outside voxels kOutside, inside ones 0.
+  stamp_.resize(pxy * pz);
+  const std::span<const std::int8_t> values = grid.values();
   const VoxelCoord& n = grid.dims();
-  for (int z = 0; z < n[2]; ++z)
-    for (int y = 0; y < n[1]; ++y)
-      for (int x = 0; x < n[0]; ++x)
-        if (grid.inside(VoxelCoord{x, y, z}))
-          stamp_[static_cast<std::size_t>(x + 1) + px * static_cast<std::size_t>(y + 1) +
-                 pxy * static_cast<std::size_t>(z + 1)] = 0;
+  for (std::size_t z = 0; z < pz; ++z) {
+    for (std::size_t y = 0; y < py; ++y) {
+      Stamp* const row = stamp_.data() + px * (y + py * z);
+      if (z == 0 || y == 0 || z + 1 == pz || y + 1 == py) {
+        std::fill(row, row + px, kOutside);
+        continue;
+      }
+      const std::int8_t* const source = values.data() + grid.index(VoxelCoord{0, static_cast<int>(y) - 1, static_cast<int>(z) - 1});
+      row[0] = kOutside;
+      for (int x = 0; x < n[0]; ++x) row[x + 1] = source[x] > 0 ? Stamp{0} : kOutside;
+      row[px - 1] = kOutside;
+    }
+  }
   const auto sx = std::ptrdiff_t{1};
   const auto sy = static_cast<std::ptrdiff_t>(px);
   const auto sz = static_cast<std::ptrdiff_t>(pxy);
@@ -214,6 +258,8 @@ ShellWalk::ShellWalk(const VoxelGrid& grid)
   links_ = {sx + sy, sx - sy, -sx + sy, -sx - sy, sx + sz, sx - sz,
             -sx + sz, -sx - sz, sy + sz, sy - sz, -sy + sz, -sy - sz};
 }
+
+ShellWalk::~ShellWalk() { stamp_arrays().give_back(std::move(stamp_)); }
 
 VoxelCoord ShellWalk::unpad(std::size_t padded_index) const {
   const auto px = static_cast<std::size_t>(padded_[0]);

@@ -75,6 +75,9 @@ class ShellWalk {
   static constexpr int kMaxDistance = 100;  // a walk ends after this many shells
 
   explicit ShellWalk(const VoxelGrid& grid);
+  ~ShellWalk();  // its stamp array goes to the next walk
+  ShellWalk(const ShellWalk&) = delete;
+  ShellWalk& operator=(const ShellWalk&) = delete;
   void start(const VoxelCoord& voxel);  // the start voxel must be inside
   // Advances to the next shell and returns its size: 0 once no voxel is farther away.
   std::size_t next_shell();
