@@ -1,4 +1,5 @@
 #include "closed_components.hpp"
+#include "deferred_cut.hpp"
 #include "section_capping.hpp"
 
 #include <splitprint/core/errors.hpp>
@@ -250,8 +251,12 @@ void both(const ParallelFor& parallel, const std::function<void()>& first, const
 
 }  // namespace
 
-CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance, const ParallelFor& parallel) {
-  CutWorkspace& work = workspace();
+namespace {
+
+// The surface split, the section capped and the whole faces' pairs known: all either side's meshes
+// are built from, in the workspace. Returns the cap's area.
+double split_and_cap(const Mesh& mesh, const Plane& plane, double on_plane_tolerance, const ParallelFor& parallel,
+                     CutWorkspace& work) {
   SplitSurface& split = work.split;
   split_surface(mesh, plane, on_plane_tolerance, /*keep_pieces=*/true, split);
   std::vector<Triangle> cap;
@@ -266,22 +271,52 @@ CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolera
   }
   work.known_above.resize(3 * split.above.size(), -1);
   work.known_below.resize(3 * split.below.size(), -1);
-  CutResult result;
-  result.cap_area = area_in_plane(split.points, cap, plane);
+  return area_in_plane(split.points, cap, plane);
+}
+
+// One side's meshes (+1 above, -1 below) from the workspace.
+std::vector<Mesh> build_side(CutWorkspace& work, int side) {
+  SplitSurface& split = work.split;
   // A vertex off the plane keeps its whole fan on its side: only points in the plane can pinch.
   const std::span<const signed char> one_fan(split.side);
+  return side > 0 ? detail::closed_components(split.points, split.above, work.components_above, work.known_above, one_fan)
+                  : detail::closed_components(split.points, split.below, work.components_below, work.known_below, one_fan);
+}
+
+}  // namespace
+
+CutResult plane_cut(const Mesh& mesh, const Plane& plane, double on_plane_tolerance, const ParallelFor& parallel) {
+  CutWorkspace& work = workspace();
+  CutResult result;
+  result.cap_area = split_and_cap(mesh, plane, on_plane_tolerance, parallel, work);
   both(
-      parallel,
-      [&] {
-        result.above = detail::closed_components(split.points, split.above, work.components_above,
-                                                 work.known_above, one_fan);
-      },
-      [&] {
-        result.below = detail::closed_components(split.points, split.below, work.components_below,
-                                                 work.known_below, one_fan);
-      });
+      parallel, [&] { result.above = build_side(work, +1); }, [&] { result.below = build_side(work, -1); });
   return result;
 }
+
+namespace detail {
+
+CutResult plane_cut_building_one_side(const Mesh& mesh, const Plane& plane, double on_plane_tolerance,
+                                      const ParallelFor& parallel, int built_side, UnbuiltSide& unbuilt) {
+  CutWorkspace& work = workspace();
+  CutResult result;
+  result.cap_area = split_and_cap(mesh, plane, on_plane_tolerance, parallel, work);
+  (built_side > 0 ? result.above : result.below) = build_side(work, built_side);
+  // The other side's makings are moved out (the workspace regrows them for the next cut), not copied.
+  SplitSurface& split = work.split;
+  unbuilt.points_ = std::move(split.points);
+  unbuilt.triangles_ = std::move(built_side > 0 ? split.below : split.above);
+  unbuilt.known_opposite_ = std::move(built_side > 0 ? work.known_below : work.known_above);
+  unbuilt.one_fan_ = std::move(split.side);
+  return result;
+}
+
+std::vector<Mesh> UnbuiltSide::build() const {
+  thread_local ComponentScratch scratch;
+  return closed_components(points_, triangles_, scratch, known_opposite_, one_fan_);
+}
+
+}  // namespace detail
 
 std::vector<std::vector<Vec3>> section_loops(const Mesh& mesh, const Plane& plane) {
   SplitSurface& split = workspace().split;

@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -313,6 +314,48 @@ TEST(UnionCut, CellsCutSideBySideGiveTheSameUnion) {
   ASSERT_TRUE(side_by_side.has_value());
   test::expect_same_mesh(alone->extracted, side_by_side->extracted);
   test::expect_same_meshes(alone->rest, side_by_side->rest);
+}
+
+TEST(UnionCut, CellsLeftUnbuiltGiveTheSameUnionAndCells) {
+  // The union trials' cut: cells on the sub-parts' side of no plane leave their far piece unbuilt.
+  // Without the rest the union is the same; once built, the cells are those of a full cut, and so
+  // is the union with its rest.
+  const Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
+  const BoundingBox box = bounding_box(model);
+  const Vec3 centre = 0.5 * (box.min + box.max);
+  const std::vector<Plane> planes{Plane::through_point(Vec3(0, 0, 1), centre),
+                                  Plane::through_point(Vec3(1, 0.2, 0).normalized(), centre),
+                                  Plane::through_point(Vec3(0.1, 1, 0.3).normalized(), centre)};
+  const double length = box.diagonal();
+  for (const int side : {-1, +1}) {
+    SCOPED_TRACE(side);
+    const Vec3 anchor = side < 0 ? box.min : box.max;
+    std::optional<CellComplex> full = CellComplex(model), trial = CellComplex(model);
+    bool left_unbuilt = false;
+    for (const Plane& plane : planes) {
+      full = full->cut(plane);
+      trial = trial->cut(plane, nullptr, side);
+      ASSERT_TRUE(full && trial);
+      for (const auto& cell : trial->cells()) left_unbuilt = left_unbuilt || !cell.mesh;
+      const auto full_union = full->unite(side, anchor, length, /*with_rest=*/false);
+      const auto trial_union = trial->unite(side, anchor, length, /*with_rest=*/false);
+      ASSERT_EQ(full_union.has_value(), trial_union.has_value());
+      if (full_union) test::expect_same_mesh(full_union->extracted, trial_union->extracted);
+      EXPECT_THROW(trial->unite(side, anchor, length, /*with_rest=*/true), std::logic_error);
+      ASSERT_TRUE(trial->build_cells());
+      ASSERT_EQ(trial->cells().size(), full->cells().size());
+      for (std::size_t c = 0; c < full->cells().size(); ++c) {
+        EXPECT_EQ(trial->cells()[c].sides, full->cells()[c].sides);
+        test::expect_same_mesh(*trial->cells()[c].mesh, *full->cells()[c].mesh);
+      }
+    }
+    EXPECT_TRUE(left_unbuilt);
+    const auto full_union = full->unite(side, anchor, length, /*with_rest=*/true);
+    const auto trial_union = trial->unite(side, anchor, length, /*with_rest=*/true);
+    ASSERT_TRUE(full_union && trial_union);
+    test::expect_same_mesh(full_union->extracted, trial_union->extracted);
+    test::expect_same_meshes(full_union->rest, trial_union->rest);
+  }
 }
 
 TEST(UnionCut, NothingWhenNoSubPartIsLeft) {

@@ -3,6 +3,7 @@
 // missing) that a cut must survive.
 
 #include "../../core/src/closed_components.hpp"
+#include "../../core/src/deferred_cut.hpp"
 #include "same_mesh.hpp"
 #include "shapes.hpp"
 #include "test_plane_cut_checks.hpp"
@@ -258,6 +259,26 @@ TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
     test::expect_same_meshes(alone.above, side_by_side.above);
     test::expect_same_meshes(alone.below, side_by_side.below);
     EXPECT_EQ(alone.cap_area, side_by_side.cap_area);
+  }
+}
+
+TEST(PlaneCut, OneSideBuiltAndTheOtherLaterGiveTheSameCut) {
+  const Mesh t = test::torus(3.0, 1.0, 40, 20);
+  for (int i = 0; i < 24; ++i) {
+    const Plane p = torus_plane(i);
+    SCOPED_TRACE(i);
+    const CutResult whole = core::plane_cut(t, p);
+    for (const int built : {+1, -1}) {
+      core::detail::UnbuiltSide other;
+      const CutResult one = core::detail::plane_cut_building_one_side(t, p, -1.0, on_threads, built, other);
+      // Another cut in between: the unbuilt side keeps its own makings.
+      (void)core::plane_cut(t, torus_plane(i + 1));
+      const std::vector<Mesh> later = other.build();
+      test::expect_same_meshes(built > 0 ? one.above : one.below, built > 0 ? whole.above : whole.below);
+      EXPECT_TRUE((built > 0 ? one.below : one.above).empty());
+      test::expect_same_meshes(later, built > 0 ? whole.below : whole.above);
+      EXPECT_EQ(one.cap_area, whole.cap_area);
+    }
   }
 }
 

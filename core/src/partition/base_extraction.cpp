@@ -124,10 +124,12 @@ void unite_sub_parts(const Mesh& part, CutProposal& largest, const std::vector<P
     if (!apart || !may_add(part, plane, taken, margin)) continue;
     if (!complex) complex = CellComplex::borrowing(part).cut(largest.plane, ctx.pool);
     if (!complex) return;
-    std::optional<CellComplex> next = complex->cut(plane, ctx.pool);
+    // The trial reads only the cells on the sub-parts' side; the rest's far side is built when the
+    // plane joins (most trials end before).
+    std::optional<CellComplex> next = complex->cut(plane, ctx.pool, largest.extracted_side);
     if (!next) continue;
     const auto united = next->unite(largest.extracted_side, largest.anchor, length_scale, /*with_rest=*/false);
-    if (!united || !prints_from(united->extracted, *largest.build_direction, ctx)) continue;
+    if (!united || !prints_from(united->extracted, *largest.build_direction, ctx) || !next->build_cells()) continue;
     complex = std::move(next);
     taken.push_back(plane);
   }

@@ -1,6 +1,7 @@
 #include "union_cut.hpp"
 
 #include "closed_components.hpp"
+#include "deferred_cut.hpp"
 #include "procedures.hpp"
 #include "task_pool.hpp"
 
@@ -256,17 +257,35 @@ bool has_needle_at(std::span<const Mesh> pieces, const Plane& plane, double leng
 }
 
 CellComplex::CellComplex(const Mesh& part)
-    : on_plane_(1e-6 * bounding_box(part).diagonal()), cells_{Cell{std::make_shared<const Mesh>(part), {}}} {}
+    : on_plane_(1e-6 * bounding_box(part).diagonal()), cells_{Cell{std::make_shared<const Mesh>(part), {}, nullptr}} {}
 
 CellComplex CellComplex::borrowing(const Mesh& part) {
   CellComplex complex;
   complex.on_plane_ = 1e-6 * bounding_box(part).diagonal();
   // An aliasing pointer that owns nothing.
-  complex.cells_.push_back(Cell{std::shared_ptr<const Mesh>(std::shared_ptr<const Mesh>(), &part), {}});
+  complex.cells_.push_back(Cell{std::shared_ptr<const Mesh>(std::shared_ptr<const Mesh>(), &part), {}, nullptr});
   return complex;
 }
 
-std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool) const {
+namespace {
+
+void require_built(const std::vector<CellComplex::Cell>& cells) {
+  for (const CellComplex::Cell& cell : cells) {
+    if (!cell.mesh) throw std::logic_error("a cell complex with unbuilt cells was cut or united with its rest");
+  }
+}
+
+// The cells a cut side makes, one per mesh; they point into the side's vector, which they keep
+// alive (moving a vector moves no mesh, where moving an OpenMesh mesh copies it).
+void add_cells(std::vector<Mesh>&& pieces, const std::vector<signed char>& sides, std::vector<CellComplex::Cell>& cells) {
+  const auto side = std::make_shared<const std::vector<Mesh>>(std::move(pieces));
+  for (const Mesh& piece : *side) cells.push_back({std::shared_ptr<const Mesh>(side, &piece), sides, nullptr});
+}
+
+}  // namespace
+
+std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool, int sub_parts_side) const {
+  require_built(cells_);
   CellComplex next;
   next.on_plane_ = on_plane_;
   next.planes_ = planes_;
@@ -289,11 +308,24 @@ std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool) 
       crossed.push_back(c);
     }
   }
+  // Per crossed cell on the sub-parts' side of no plane: its piece on the other side stays unbuilt.
+  auto builds_one_side = [&](std::size_t c) {
+    return sub_parts_side != 0 &&
+           std::find(cells_[c].sides.begin(), cells_[c].sides.end(), sub_parts_side) == cells_[c].sides.end();
+  };
   // The cells the plane crosses are cut side by side: each cut is independent of the others.
   std::vector<CutResult> results(cells_.size());  // per cell, filled for the crossed ones
+  std::vector<std::shared_ptr<detail::UnbuiltSide>> unbuilt(cells_.size());
   try {
     for_each_index(pool, crossed.size(), [&](std::size_t i) {
-      results[crossed[i]] = plane_cut(*cells_[crossed[i]].mesh, plane, on_plane_, parallel_for(pool));
+      const std::size_t c = crossed[i];
+      if (builds_one_side(c)) {
+        unbuilt[c] = std::make_shared<detail::UnbuiltSide>();
+        results[c] = detail::plane_cut_building_one_side(*cells_[c].mesh, plane, on_plane_, parallel_for(pool),
+                                                         sub_parts_side, *unbuilt[c]);
+      } else {
+        results[c] = plane_cut(*cells_[c].mesh, plane, on_plane_, parallel_for(pool));
+      }
     });
   } catch (const InvalidMesh&) {
     return std::nullopt;
@@ -308,17 +340,34 @@ std::optional<CellComplex> CellComplex::cut(const Plane& plane, TaskPool* pool) 
     }
     CutResult& result = results[c];
     for (auto [pieces, s] : {std::pair{&result.above, 1}, std::pair{&result.below, -1}}) {
-      // The cells point into their side's vector, which they keep alive: moving a vector moves
-      // no mesh, where moving an OpenMesh mesh copies it.
-      const auto side = std::make_shared<const std::vector<Mesh>>(std::move(*pieces));
-      for (const Mesh& piece : *side) {
-        Cell split{std::shared_ptr<const Mesh>(side, &piece), cell.sides};
-        split.sides.push_back(static_cast<signed char>(s));
-        next.cells_.push_back(std::move(split));
+      std::vector<signed char> sides = cell.sides;
+      sides.push_back(static_cast<signed char>(s));
+      if (unbuilt[c] && s != sub_parts_side) {
+        next.cells_.push_back({nullptr, std::move(sides), std::move(unbuilt[c])});
+      } else {
+        add_cells(std::move(*pieces), sides, next.cells_);
       }
     }
   }
   return next;
+}
+
+bool CellComplex::build_cells() {
+  std::vector<Cell> cells;
+  cells.reserve(cells_.size());
+  for (const Cell& cell : cells_) {
+    if (cell.mesh) {
+      cells.push_back(cell);
+      continue;
+    }
+    try {
+      add_cells(cell.unbuilt->build(), cell.sides, cells);
+    } catch (const InvalidMesh&) {
+      return false;
+    }
+  }
+  cells_ = std::move(cells);
+  return true;
 }
 
 std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double length_scale, bool with_rest) const {
@@ -349,8 +398,9 @@ std::optional<UnionCut> CellComplex::unite(int side, const Vec3& anchor, double 
   }
   if (anchor_cell == n) return std::nullopt;
 
+  if (with_rest) require_built(cells_);
   // Without the rest, only cells on the sub-parts' side of some plane can be in the union: the
-  // others (the rest above every plane, most of the part) need no welding.
+  // others (the rest above every plane, most of the part) need no welding, nor building.
   std::vector<char> candidate;
   if (!with_rest) {
     candidate.resize(n);

@@ -13,6 +13,10 @@
 #include <span>
 #include <vector>
 
+namespace splitprint::core::detail {
+class UnbuiltSide;
+}
+
 namespace splitprint::core::partition {
 
 class TaskPool;
@@ -31,14 +35,22 @@ class CellComplex {
   // cut into) that does not outlive the part.
   static CellComplex borrowing(const Mesh& part);
   // This complex cut by one more plane; nullopt when a cut fails. The cells it crosses are cut on
-  // `pool` (when given) side by side.
-  std::optional<CellComplex> cut(const Plane& plane, TaskPool* pool = nullptr) const;
-  // union_cut over the planes cut so far; `rest` is left empty unless `with_rest`.
+  // `pool` (when given) side by side. With `sub_parts_side` (+1 or -1), a cell on that side of no
+  // plane so far leaves its piece on the other side of this one unbuilt: no union without the rest
+  // (unite's with_rest false) reads it. Every cell must be built.
+  std::optional<CellComplex> cut(const Plane& plane, TaskPool* pool = nullptr, int sub_parts_side = 0) const;
+  // Builds the cells cut() left unbuilt, in their places: the cells are then those a cut without
+  // `sub_parts_side` makes. False when a cell's meshes fail to build (that cut would have failed).
+  bool build_cells();
+  // union_cut over the planes cut so far; `rest` is left empty unless `with_rest`, which needs
+  // every cell built.
   std::optional<UnionCut> unite(int side, const Vec3& anchor, double length_scale, bool with_rest) const;
 
   struct Cell {
-    std::shared_ptr<const Mesh> mesh;
-    std::vector<signed char> sides;  // per plane: +1 on its normal side, -1 on the other
+    std::shared_ptr<const Mesh> mesh;  // null while unbuilt
+    std::vector<signed char> sides;    // per plane: +1 on its normal side, -1 on the other
+    // While unbuilt: what builds its meshes (one cell each).
+    std::shared_ptr<const detail::UnbuiltSide> unbuilt;
   };
   const std::vector<Cell>& cells() const { return cells_; }
   const std::vector<Plane>& planes() const { return planes_; }
