@@ -67,8 +67,13 @@ constexpr std::size_t kRankedUnprintable = 8;
 
 OrientationResult find_build_direction(const Mesh& mesh, double theta_crit_deg,
                                        const OrientationOptions& options) {
-  const std::vector<Vec3> candidates = candidate_directions(mesh, options);
   OverhangScreen screen(mesh, theta_crit_deg, options.tolerance);
+  return find_build_direction(mesh, theta_crit_deg, options, screen);
+}
+
+OrientationResult find_build_direction(const Mesh& mesh, double theta_crit_deg, const OrientationOptions& options,
+                                       OverhangScreen& screen) {
+  const std::vector<Vec3> candidates = candidate_directions(mesh, options);
   OrientationResult best;
   bool have_best = false;
   auto consider = [&](const Vec3& d) {

@@ -5,6 +5,7 @@
 // full checks, which dominate the partition search's cost.
 
 #include <splitprint/core/mesh.hpp>
+#include <splitprint/core/orientation.hpp>
 #include <splitprint/core/printability.hpp>
 
 #include <array>
@@ -70,5 +71,10 @@ class OverhangScreen {
   std::vector<std::size_t> counted_;
   std::vector<double> highest_corners_;  // per face of the witness tried, or -inf if not beyond θcrit
 };
+
+// find_build_direction (orientation.hpp) with a screen already made for `mesh` and its θcrit and
+// tolerance, which the caller may have tried other directions on: the same result.
+OrientationResult find_build_direction(const Mesh& mesh, double theta_crit_deg, const OrientationOptions& options,
+                                       OverhangScreen& screen);
 
 }  // namespace splitprint::core

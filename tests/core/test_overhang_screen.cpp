@@ -5,6 +5,7 @@
 #include "paths.hpp"
 #include "shapes.hpp"
 
+#include <splitprint/core/orientation.hpp>
 #include <splitprint/core/printability.hpp>
 #include <splitprint/core/validate.hpp>
 
@@ -15,6 +16,9 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace splitprint::core {
 namespace {
@@ -149,6 +153,37 @@ TEST(OverhangScreen, WitnessesOfNearbyDirectionsDecideAsAFreshScreenDoes) {
   const int slab_out = compare_with_fresh_screens(slab, 135, PrintabilityTolerance::paper(30), near_up, "slab");
   EXPECT_GT(slab_out, 0);
   EXPECT_LT(slab_out, static_cast<int>(near_up.size()));
+}
+
+TEST(OverhangScreen, ADirectionSearchOnAUsedScreenFindsWhatAFreshOneFinds) {
+  // The partitioner screens a piece's hints first and hands the screen to the direction search:
+  // the directions screened before must not change what it finds, nor how many candidates it
+  // checks in full.
+  OrientationOptions options;
+  options.rank_unprintable = false;
+  int printable = 0, unprintable = 0;
+  std::vector<std::pair<std::string, Mesh>> meshes{{"box", test::box(2, 3, 4)},
+                                                   {"cone", test::downward_cone(10, 17.32, 48)}};
+  for (const char* model : {"models/paper/octopus.obj", "models/paper/homer.obj", "models/cad/bracket.stl"}) {
+    meshes.emplace_back(model, load_mesh(test::shared_path(model)).mesh);
+  }
+  for (const auto& [name, mesh] : meshes) {
+    options.tolerance = PrintabilityTolerance::paper(bounding_box(mesh).longest_side());
+    for (const double theta : {135.0, 160.0}) {
+      SCOPED_TRACE(name + " " + std::to_string(theta));
+      const OrientationResult fresh = find_build_direction(mesh, theta, options);
+      OverhangScreen used(mesh, theta, options.tolerance);
+      for (const Vec3& d : random_walk(Vec3::UnitX(), 0.3, 40, 11)) (void)used.violation_lower_bound(d);
+      const OrientationResult after = find_build_direction(mesh, theta, options, used);
+      EXPECT_EQ(after.printable, fresh.printable);
+      EXPECT_EQ(after.build_direction, fresh.build_direction);
+      EXPECT_EQ(after.candidates_tried, fresh.candidates_tried);
+      EXPECT_EQ(after.full_checks, fresh.full_checks);
+      (fresh.printable ? printable : unprintable) += 1;
+    }
+  }
+  EXPECT_GT(printable, 0);
+  EXPECT_GT(unprintable, 0);
 }
 
 TEST(OverhangScreen, RulesOutOverhangsAndPassesABoxOnAFace) {

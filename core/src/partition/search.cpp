@@ -2,6 +2,7 @@
 
 #include "search.hpp"
 
+#include "overhang_screen.hpp"
 #include "resting_regions.hpp"
 #include "task_pool.hpp"
 #include "union_cut.hpp"
@@ -580,13 +581,24 @@ std::shared_ptr<Node> make_node(const Mesh& mesh, std::optional<Vec3> hint, cons
 }
 
 std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings) {
-  for (const Vec3& d : hints) {
+  // The last hint is screened before its full check: should it fail, the direction search needs
+  // the screen anyway, and a hint the screen rules out does not print from it (the screen's bound
+  // is a lower one), so its full check is spared.
+  std::optional<OverhangScreen> screen;
+  auto make_screen = [&] { screen.emplace(mesh, settings.ctx.theta_crit_deg, settings.ctx.tolerance); };
+  for (std::size_t i = 0; i < hints.size(); ++i) {
+    const Vec3& d = hints[i];
+    if (i + 1 == hints.size()) {
+      make_screen();
+      if (screen->rules_out(screen->violation_lower_bound(d))) continue;
+    }
     if (printable_from(mesh, d, settings)) return d;
   }
+  if (!screen) make_screen();
   OrientationOptions options;
   options.tolerance = settings.ctx.tolerance;
   options.rank_unprintable = false;
-  const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options);
+  const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options, *screen);
   if (found.printable && fits(mesh, found.build_direction, settings.bed)) return found.build_direction;
   return std::nullopt;
 }
