@@ -296,15 +296,26 @@ TEST(UnionCut, EachSubPartIsTheComponentHoldingTheAnchor) {
   expect_union(union_cut(arch, planes, +1, {30, 5, 20}, 30.0), 5000.0 - 250.0, {250.0});
 }
 
+// A shared model and three planes through its box's centre: the later ones cross several cells.
+struct ModelAndPlanes {
+  Mesh model;
+  BoundingBox box;
+  std::vector<Plane> planes;
+};
+
+ModelAndPlanes octopus_and_three_planes() {
+  ModelAndPlanes m{load_mesh(test::shared_path("models/paper/octopus.obj")).mesh, {}, {}};
+  m.box = bounding_box(m.model);
+  const Vec3 centre = 0.5 * (m.box.min + m.box.max);
+  m.planes = {Plane::through_point(Vec3(0, 0, 1), centre), Plane::through_point(Vec3(1, 0.2, 0).normalized(), centre),
+              Plane::through_point(Vec3(0.1, 1, 0.3).normalized(), centre)};
+  return m;
+}
+
 TEST(UnionCut, CellsCutSideBySideGiveTheSameUnion) {
-  // Three planes through a shared model: the later ones cross several cells, which a pool with a
-  // free core cuts side by side. The union and the rest are the same meshes, point for point.
-  const Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
-  const BoundingBox box = bounding_box(model);
-  const Vec3 centre = 0.5 * (box.min + box.max);
-  const std::vector<Plane> planes{Plane::through_point(Vec3(0, 0, 1), centre),
-                                  Plane::through_point(Vec3(1, 0.2, 0).normalized(), centre),
-                                  Plane::through_point(Vec3(0.1, 1, 0.3).normalized(), centre)};
+  // A pool with a free core cuts the cells a plane crosses side by side. The union and the rest
+  // are the same meshes, point for point.
+  const auto [model, box, planes] = octopus_and_three_planes();
   const double length = box.diagonal();
   const auto alone = union_cut(model, planes, -1, box.min, length);
   TaskPool pool(2);
@@ -320,12 +331,7 @@ TEST(UnionCut, CellsLeftUnbuiltGiveTheSameUnionAndCells) {
   // The union trials' cut: cells on the sub-parts' side of no plane leave their far piece unbuilt.
   // Without the rest the union is the same; once built, the cells are those of a full cut, and so
   // is the union with its rest.
-  const Mesh model = load_mesh(test::shared_path("models/paper/octopus.obj")).mesh;
-  const BoundingBox box = bounding_box(model);
-  const Vec3 centre = 0.5 * (box.min + box.max);
-  const std::vector<Plane> planes{Plane::through_point(Vec3(0, 0, 1), centre),
-                                  Plane::through_point(Vec3(1, 0.2, 0).normalized(), centre),
-                                  Plane::through_point(Vec3(0.1, 1, 0.3).normalized(), centre)};
+  const auto [model, box, planes] = octopus_and_three_planes();
   const double length = box.diagonal();
   for (const int side : {-1, +1}) {
     SCOPED_TRACE(side);

@@ -249,25 +249,27 @@ void on_threads(std::size_t n, const std::function<void(std::size_t)>& body) {
   for (std::thread& t : threads) t.join();
 }
 
-TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
+// Calls check(torus, i, plane, cut) for the torus cut plainly by each of the 24 test planes.
+void for_each_torus_cut(const std::function<void(const Mesh&, int, const Plane&, const CutResult&)>& check) {
   const Mesh t = test::torus(3.0, 1.0, 40, 20);
   for (int i = 0; i < 24; ++i) {
-    const Plane p = torus_plane(i);
     SCOPED_TRACE(i);
-    const CutResult alone = core::plane_cut(t, p);
+    const Plane p = torus_plane(i);
+    check(t, i, p, core::plane_cut(t, p));
+  }
+}
+
+TEST(PlaneCut, StepsSideBySideGiveTheSameCut) {
+  for_each_torus_cut([](const Mesh& t, int, const Plane& p, const CutResult& alone) {
     const CutResult side_by_side = core::plane_cut(t, p, -1.0, on_threads);
     test::expect_same_meshes(alone.above, side_by_side.above);
     test::expect_same_meshes(alone.below, side_by_side.below);
     EXPECT_EQ(alone.cap_area, side_by_side.cap_area);
-  }
+  });
 }
 
 TEST(PlaneCut, OneSideBuiltAndTheOtherLaterGiveTheSameCut) {
-  const Mesh t = test::torus(3.0, 1.0, 40, 20);
-  for (int i = 0; i < 24; ++i) {
-    const Plane p = torus_plane(i);
-    SCOPED_TRACE(i);
-    const CutResult whole = core::plane_cut(t, p);
+  for_each_torus_cut([](const Mesh& t, int i, const Plane& p, const CutResult& whole) {
     for (const int built : {+1, -1}) {
       core::detail::UnbuiltSide other;
       const CutResult one = core::detail::plane_cut_building_one_side(t, p, -1.0, on_threads, built, other);
@@ -279,7 +281,7 @@ TEST(PlaneCut, OneSideBuiltAndTheOtherLaterGiveTheSameCut) {
       test::expect_same_meshes(later, built > 0 ? whole.below : whole.above);
       EXPECT_EQ(one.cap_area, whole.cap_area);
     }
-  }
+  });
 }
 
 // The soup of `meshes`: their points, those at the same place as one point, and their triangles in
