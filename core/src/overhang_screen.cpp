@@ -29,7 +29,7 @@ OverhangScreen::OverhangScreen(const Mesh& mesh, double theta_crit_deg, const Pr
   }
   sort_points_spatially(compact, lo, hi);
   const double diagonal = tolerance.length_scale > 0.0 ? tolerance.length_scale : points_.empty() ? 0.0 : (hi - lo).norm();
-  const double height_tolerance = printability::kHeightTolerance * diagonal;
+  const double height_tolerance = printability::height_tolerance(diagonal);
   const double degenerate_area2 = printability::kDegenerateArea2 * diagonal * diagonal;
   faces_.reserve(mesh.n_faces());
   for (auto f : mesh.faces()) {

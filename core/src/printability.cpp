@@ -17,7 +17,6 @@ namespace {
 
 using printability::kCosineSlack;
 using printability::kDegenerateArea2;
-using printability::kHeightTolerance;
 
 // The faces around a vertex (or edge) hold material above it when their area-weighted normal points
 // down by more than rounding: Σ n·d < -kDownSlack · Σ |n|.
@@ -91,7 +90,8 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
   }
   const double diagonal =
       tolerance.length_scale > 0.0 ? tolerance.length_scale : lo.x() <= hi.x() ? (hi - lo).norm() : 0.0;
-  const double tol = kHeightTolerance * diagonal;
+  const double tol = printability::height_tolerance(diagonal);
+  const double lower_by = tol + tolerance.support_margin;  // what makes a neighbour lower (SF)
   const double degenerate_area2 = kDegenerateArea2 * diagonal * diagonal;
   const double exempt_height = std::max(tol, tolerance.bed_exempt_height);
   const double cos_limit = std::cos(theta_crit_deg * std::numbers::pi / 180.0) - kCosineSlack;
@@ -125,8 +125,8 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
     bool all_exempt = true;  // every face lying on the bed is also in the band
     for (int k = 0; k < 3; ++k) {
       const int next = (k + 1) % 3;
-      if (h[next] < h[k] - tol) mark[fs.corner[k]] |= kHasLowerNeighbour;
-      if (h[k] < h[next] - tol) mark[fs.corner[next]] |= kHasLowerNeighbour;
+      if (h[next] < h[k] - lower_by) mark[fs.corner[k]] |= kHasLowerNeighbour;
+      if (h[k] < h[next] - lower_by) mark[fs.corner[next]] |= kHasLowerNeighbour;
       all_exempt = all_exempt && in_exempt_band(h[k]);
     }
     fs.exempt = all_exempt;
@@ -233,7 +233,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
         at_minimum = true;
       }
       // SF for edges: horizontal, off the bed, no lower neighbour at either end, material above.
-      if (!(mark[a] & mark[b] & kMayHang) || std::abs(height(a) - height(b)) > tol) continue;
+      if (!(mark[a] & mark[b] & kMayHang) || std::abs(height(a) - height(b)) > lower_by) continue;
       // The face's halfedge runs from corner 0 to corner 1; corner k's side is k steps on.
       auto h = mesh.halfedge_handle(Mesh::FaceHandle(static_cast<int>(i)));
       for (int step = 0; step < k; ++step) h = mesh.next_halfedge_handle(h);

@@ -20,6 +20,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -248,6 +249,11 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   if (options.ridges == RidgeRule::ignore) base_settings.ctx.tolerance.check_ridges = false;
   // Parts are judged with the whole model's numerical tolerances, as verify-partition judges them.
   base_settings.ctx.tolerance.length_scale = bounding_box(mesh).diagonal();
+  // A written coordinate is at most the diagonal, so rounding it to float32 moves it by at most
+  // ε·diagonal, and a height difference by twice that: the search's supports keep four times that
+  // in hand (46 nm at hands' 193 mm diagonal), as its angle keeps kAngleMarginDeg.
+  base_settings.ctx.tolerance.support_margin =
+      4.0 * std::numeric_limits<float>::epsilon() * base_settings.ctx.tolerance.length_scale;
   base_settings.params = table1_parameters(theta, budget);
   base_settings.bed = options.bed;
   base_settings.restart = options.restart_until_budget;
@@ -340,24 +346,36 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   std::stable_sort(best.begin(), best.end(), [](const auto& a, const auto& b) { return a->volume > b->volume; });
   PrintabilityTolerance ridge_check = PrintabilityTolerance::strict();
   ridge_check.length_scale = base_settings.ctx.tolerance.length_scale;
-  for (const auto& leaf : best) {
+  // The parts as written are judged as verify-partition judges them: at θcrit, without margins.
+  PrintabilityTolerance as_written = base_settings.ctx.tolerance;
+  as_written.support_margin = 0.0;
+  for (std::size_t index = 0; index < best.size(); ++index) {
+    const partition::NodePtr& leaf = best[index];
     PartitionPart part;
     part.build_direction = *leaf->build_direction;
     part.to_print = print_pose(leaf->mesh, part.build_direction, options.bed);
     part.mesh = posed_as_written(leaf->mesh, part.to_print);
     const Plane bed{Vec3::UnitZ(), 0.0};
-    PrintabilityReport report = check_printable(part.mesh, bed, theta, base_settings.ctx.tolerance);
+    PrintabilityReport report = check_printable(part.mesh, bed, theta, as_written);
     // Rounding to float32 turns the normals of skinny triangles: one the search left 0.01° inside
     // θcrit can end beyond it. Turning the part about its build axis rounds its x and y anew.
     for (int k = 1; k <= kRoundingTurns && !report.printable; ++k) {
       const Eigen::Matrix4d pose = turned_about_z(leaf->mesh, part.to_print, k * kRoundingTurnDeg);
       Mesh posed = posed_as_written(leaf->mesh, pose);
       if (!fits_build_volume(posed, options.bed)) continue;
-      PrintabilityReport turned = check_printable(posed, bed, theta, base_settings.ctx.tolerance);
+      PrintabilityReport turned = check_printable(posed, bed, theta, as_written);
       if (!turned.printable) continue;
       part.to_print = pose;
       part.mesh = std::move(posed);
       report = std::move(turned);
+    }
+    if (!report.printable) {
+      // Nothing is written rather than a part that needs support.
+      std::ostringstream message;
+      message << "part " << index << " of " << best.size() << " does not print at theta " << theta
+              << " once its coordinates are rounded to float32 (weighted violation area "
+              << report.weighted_violation_area << " mm2); another --seed makes other parts";
+      throw std::runtime_error(message.str());
     }
     part.volume = signed_volume(part.mesh);
     part.overhang_area = report.overhang_area;

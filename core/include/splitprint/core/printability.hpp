@@ -29,6 +29,10 @@ struct PrintabilityTolerance {
   // w/4 + 1.5 w per layer height h: 1.75 w / h = 3.94 at 0.45 mm beads and 0.2 mm layers, λ up to
   // 80° at θcrit 150°, 78.6° at 135°. What fails is a ridge lying almost flat, a strand in the air.
   double ridge_slack = 3.94;
+  // A neighbour holds a vertex up (and an edge counts as sloping) only when lower by this much more
+  // than the height tolerance. The partitioner judges with a margin that rounding its parts to
+  // float32 cannot undo; 0 judges exactly as the independent checker does.
+  double support_margin = 0.0;
   static PrintabilityTolerance strict() { return {}; }
   static PrintabilityTolerance paper(double longest_side) {
     return {0.01 * longest_side, 0.001 * longest_side * longest_side, 0.0, false};
