@@ -183,31 +183,28 @@ TEST(Printability, TipInAVaultCeilingIsUnsupportedThoughNoFaceOverhangs) {
 }
 
 TEST(Printability, AVertexWithinTheCheckersToleranceAboveItsLowestNeighbourHangs) {
-  // The vault's tip with one neighbour lowered to 70 nm below it. The slab's diagonal is √41 mm, so
-  // the heights count as equal within 1e-5 · √41 + 1e-5 = 74 nm (verify-partition's tolerance): the
-  // tip has no lower neighbour and hangs. Within 1e-5 · √41 = 64 nm alone it passed as supported.
-  const double below = 1.0 - 7e-5;
-  const auto vault = test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
-                                                    {0, 2.5, below, 2.5, 0},
-                                                    {0, 2, 1, 2, 0},
-                                                    {0, 2.5, 2, 2.5, 0},
-                                                    {0, 0, 0, 0, 0}},
-                                                   1.0, 3.0);
-  const auto r = check(vault, kUp, 150);
-  EXPECT_EQ(positions(vault, r.unsupported_vertices), (std::set<std::array<double, 3>>{{2, 2, 1}}));
+  // The vault's tip at height 1 with one neighbour lowered to just below it.
+  auto vault_with_neighbour_at = [](double height) {
+    return test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
+                                          {0, 2.5, height, 2.5, 0},
+                                          {0, 2, 1, 2, 0},
+                                          {0, 2.5, 2, 2.5, 0},
+                                          {0, 0, 0, 0, 0}},
+                                         1.0, 3.0);
+  };
+  const std::set<std::array<double, 3>> tip{{2, 2, 1}};
+  // 70 nm below: the slab's diagonal is √41 mm, so the heights count as equal within
+  // 1e-5 · √41 + 1e-5 = 74 nm (verify-partition's tolerance): the tip has no lower neighbour and
+  // hangs. Within 1e-5 · √41 = 64 nm alone it passed as supported.
+  const auto vault = vault_with_neighbour_at(1.0 - 7e-5);
+  EXPECT_EQ(positions(vault, check(vault, kUp, 150).unsupported_vertices), tip);
   // 0.1 µm lower, the neighbour holds the tip up.
-  const auto lower = test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
-                                                    {0, 2.5, 1.0 - 1e-4, 2.5, 0},
-                                                    {0, 2, 1, 2, 0},
-                                                    {0, 2.5, 2, 2.5, 0},
-                                                    {0, 0, 0, 0, 0}},
-                                                   1.0, 3.0);
+  const auto lower = vault_with_neighbour_at(1.0 - 1e-4);
   EXPECT_TRUE(check(lower, kUp, 150).unsupported_vertices.empty());
   // The partitioner's margin against float32 rounding takes 50 nm more before a neighbour holds.
   core::PrintabilityTolerance with_margin;
   with_margin.support_margin = 5e-5;
-  EXPECT_EQ(positions(lower, check(lower, kUp, 150, with_margin).unsupported_vertices),
-            (std::set<std::array<double, 3>>{{2, 2, 1}}));
+  EXPECT_EQ(positions(lower, check(lower, kUp, 150, with_margin).unsupported_vertices), tip);
 }
 
 TEST(Printability, DomeCeilingRisingToItsCentreIsSupported) {

@@ -251,7 +251,7 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   base_settings.ctx.tolerance.length_scale = bounding_box(mesh).diagonal();
   // A written coordinate is at most the diagonal, so rounding it to float32 moves it by at most
   // ε·diagonal, and a height difference by twice that: the search's supports keep four times that
-  // in hand (46 nm at hands' 193 mm diagonal), as its angle keeps kAngleMarginDeg.
+  // in hand (92 nm at hands' 193 mm diagonal), as its angle keeps kAngleMarginDeg.
   base_settings.ctx.tolerance.support_margin =
       4.0 * std::numeric_limits<float>::epsilon() * base_settings.ctx.tolerance.length_scale;
   base_settings.params = table1_parameters(theta, budget);
