@@ -277,6 +277,7 @@ void ShellWalk::start(const VoxelCoord& voxel) {
   probes_ = 0;
   distance_ = 0;
   labelled_distance_ = -1;
+  whole_spheres_ = true;
   const auto px = static_cast<std::size_t>(padded_[0]);
   const auto pxy = px * static_cast<std::size_t>(padded_[1]);
   shell_.assign(1, static_cast<std::uint32_t>(static_cast<std::size_t>(voxel[0] + 1) +
@@ -306,12 +307,23 @@ std::size_t ShellWalk::next_shell() {
   }
   next_.resize(static_cast<std::size_t>(out - next_.data()));
   shell_.swap(next_);
+  // While the ball inside the shells before is the whole ball |x| + |y| + |z| < distance, this shell
+  // lies on the sphere at distance (4d² + 2 voxels), and is all of it when none of those is outside.
+  const auto sphere = static_cast<std::size_t>(4 * distance_ * distance_ + 2);
+  whole_spheres_ = whole_spheres_ && shell_.size() == sphere;
   return shell_.size();
 }
 
 const std::vector<std::size_t>& ShellWalk::shell_components() {
   if (labelled_distance_ == distance_) return sizes_;
   labelled_distance_ = distance_;
+  if (whole_spheres_) {  // a whole sphere is linked all round: one component
+    labelled_voxels_.assign(shell_.begin(), shell_.end());
+    component_start_.assign({0, shell_.size()});
+    order_.assign(1, 0);
+    sizes_.assign(1, shell_.size());
+    return sizes_;
+  }
   const auto member = static_cast<Stamp>(base_ + distance_);
   const auto labelled = static_cast<Stamp>(base_ + kLabelled);
   // Every shell voxel is labelled once: the output is sized up front and filled through pointers.

@@ -113,6 +113,9 @@ class ShellWalk {
   Stamp probes_ = 0;  // reach_beyond calls in the current walk
   int distance_ = 0;
   int labelled_distance_ = -1;  // the shell the components below belong to
+  // Whether every shell so far is the whole sphere |x| + |y| + |z| = distance around the start (the
+  // walk has met no outside voxel yet): such a shell is one component, so it needs no labelling.
+  bool whole_spheres_ = true;
   std::array<std::ptrdiff_t, 6> steps_{};
   std::array<std::ptrdiff_t, 12> links_{};
   std::vector<std::uint32_t> shell_;
