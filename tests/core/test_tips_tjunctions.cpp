@@ -19,7 +19,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
+#include <numeric>
 #include <optional>
 #include <string>
 #include <vector>
@@ -165,6 +167,100 @@ TEST(ShellWalk, StampsUsedUpStartAfresh) {
   for (int k = 1; k <= 14; ++k) {
     ASSERT_EQ(worn.next_shell(), fresh.next_shell()) << "shell " << k;
     ASSERT_EQ(worn.shell_components(), fresh.shell_components()) << "shell " << k;
+  }
+}
+
+// Each shell's component sizes, largest first, found the slow way: graph distances by breadth-first
+// search over the inside voxels, then each shell's voxels grouped by 26-neighbour flood fill.
+std::vector<std::vector<std::size_t>> shell_sizes_by_flood_fill(const VoxelGrid& grid, const VoxelCoord& start,
+                                                                int shells) {
+  const VoxelCoord n = grid.dims();
+  auto inside = [&](const VoxelCoord& c) {
+    return c[0] >= 0 && c[1] >= 0 && c[2] >= 0 && c[0] < n[0] && c[1] < n[1] && c[2] < n[2] && grid.inside(c);
+  };
+  std::vector<int> distance(grid.values().size(), -1);
+  distance[grid.index(start)] = 0;
+  std::vector<VoxelCoord> frontier{start};
+  std::vector<std::vector<VoxelCoord>> shell_voxels;
+  for (int k = 1; k <= shells && !frontier.empty(); ++k) {
+    std::vector<VoxelCoord> next;
+    for (const VoxelCoord& c : frontier) {
+      for (int a = 0; a < 3; ++a) {
+        for (int step : {-1, 1}) {
+          VoxelCoord m = c;
+          m[a] += step;
+          if (inside(m) && distance[grid.index(m)] < 0) {
+            distance[grid.index(m)] = k;
+            next.push_back(m);
+          }
+        }
+      }
+    }
+    shell_voxels.push_back(next);
+    frontier = next;
+  }
+  std::vector<std::vector<std::size_t>> sizes;
+  for (std::size_t s = 0; s < shell_voxels.size(); ++s) {
+    const int k = static_cast<int>(s) + 1;
+    std::vector<char> done(grid.values().size(), 0);
+    std::vector<std::size_t> shell;
+    for (const VoxelCoord& seed : shell_voxels[s]) {
+      if (done[grid.index(seed)]) continue;
+      done[grid.index(seed)] = 1;
+      std::vector<VoxelCoord> stack{seed};
+      std::size_t size = 0;
+      while (!stack.empty()) {
+        const VoxelCoord c = stack.back();
+        stack.pop_back();
+        ++size;
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const VoxelCoord m{c[0] + dx, c[1] + dy, c[2] + dz};
+              if (inside(m) && distance[grid.index(m)] == k && !done[grid.index(m)]) {
+                done[grid.index(m)] = 1;
+                stack.push_back(m);
+              }
+            }
+      }
+      shell.push_back(size);
+    }
+    std::stable_sort(shell.begin(), shell.end(), std::greater<>());
+    sizes.push_back(shell);
+  }
+  return sizes;
+}
+
+TEST(ShellWalk, ComponentsAreThoseAFloodFillFinds) {
+  // Solid blocks, one walled off above the start but for one voxel, others with holes drilled at
+  // random: walks from the centre see whole spheres first, then shells that the wall, the holes and
+  // the block's faces break up (beyond the wall's opening, shell 4 is the main shell and one voxel);
+  // every shell's components are the slow way's.
+  Rng rng(11);
+  std::uniform_int_distribution<int> coordinate(0, 22);
+  for (int holes : {-1, 0, 40, 400, 1500}) {
+    VoxelGrid grid = solid_block(23);
+    for (int y = 0; y < 23 && holes < 0; ++y) {
+      for (int x = 0; x < 23; ++x) {
+        if (x != 11 || y != 11) grid.set(grid.index(VoxelCoord{x, y, 14}), -1);
+      }
+    }
+    for (int h = 0; h < holes; ++h) {
+      const VoxelCoord c{coordinate(rng), coordinate(rng), coordinate(rng)};
+      if (c != VoxelCoord{11, 11, 11}) grid.set(grid.index(c), -1);
+    }
+    const auto expected = shell_sizes_by_flood_fill(grid, {11, 11, 11}, 25);
+    if (holes < 0) {
+      ASSERT_EQ(expected[3], (std::vector<std::size_t>{61, 1}));
+    }
+    ShellWalk walk(grid);
+    walk.start({11, 11, 11});
+    for (std::size_t s = 0; s < expected.size(); ++s) {
+      ASSERT_EQ(walk.next_shell(), std::accumulate(expected[s].begin(), expected[s].end(), std::size_t{0}))
+          << holes << " holes, shell " << s + 1;
+      if (expected[s].empty()) break;
+      EXPECT_EQ(walk.shell_components(), expected[s]) << holes << " holes, shell " << s + 1;
+    }
   }
 }
 
