@@ -236,30 +236,32 @@ TEST(ShellWalk, ComponentsAreThoseAFloodFillFinds) {
   // random: walks from the centre see whole spheres first, then shells that the wall, the holes and
   // the block's faces break up (beyond the wall's opening, shell 4 is the main shell and one voxel);
   // every shell's components are the slow way's.
+  const VoxelCoord centre{11, 11, 11};
+  std::vector<VoxelGrid> blocks{solid_block(23)};
+  for (int y = 0; y < 23; ++y) {
+    for (int x = 0; x < 23; ++x) {
+      if (x != 11 || y != 11) blocks.back().set(blocks.back().index(VoxelCoord{x, y, 14}), -1);
+    }
+  }
+  ASSERT_EQ(shell_sizes_by_flood_fill(blocks.back(), centre, 4)[3], (std::vector<std::size_t>{61, 1}));
   Rng rng(11);
   std::uniform_int_distribution<int> coordinate(0, 22);
-  for (int holes : {-1, 0, 40, 400, 1500}) {
-    VoxelGrid grid = solid_block(23);
-    for (int y = 0; y < 23 && holes < 0; ++y) {
-      for (int x = 0; x < 23; ++x) {
-        if (x != 11 || y != 11) grid.set(grid.index(VoxelCoord{x, y, 14}), -1);
-      }
-    }
+  for (int holes : {0, 40, 400, 1500}) {
+    blocks.push_back(solid_block(23));
     for (int h = 0; h < holes; ++h) {
       const VoxelCoord c{coordinate(rng), coordinate(rng), coordinate(rng)};
-      if (c != VoxelCoord{11, 11, 11}) grid.set(grid.index(c), -1);
+      if (c != centre) blocks.back().set(blocks.back().index(c), -1);
     }
-    const auto expected = shell_sizes_by_flood_fill(grid, {11, 11, 11}, 25);
-    if (holes < 0) {
-      ASSERT_EQ(expected[3], (std::vector<std::size_t>{61, 1}));
-    }
-    ShellWalk walk(grid);
-    walk.start({11, 11, 11});
+  }
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    const auto expected = shell_sizes_by_flood_fill(blocks[b], centre, 25);
+    ShellWalk walk(blocks[b]);
+    walk.start(centre);
     for (std::size_t s = 0; s < expected.size(); ++s) {
       ASSERT_EQ(walk.next_shell(), std::accumulate(expected[s].begin(), expected[s].end(), std::size_t{0}))
-          << holes << " holes, shell " << s + 1;
+          << "block " << b << ", shell " << s + 1;
       if (expected[s].empty()) break;
-      EXPECT_EQ(walk.shell_components(), expected[s]) << holes << " holes, shell " << s + 1;
+      EXPECT_EQ(walk.shell_components(), expected[s]) << "block " << b << ", shell " << s + 1;
     }
   }
 }
