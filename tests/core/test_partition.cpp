@@ -945,41 +945,6 @@ TEST(Search, ABranchIsSearchedOnlyWhileItMayMakeFewerParts) {
   EXPECT_FALSE(may_improve_on(pieces, static_cast<int>(4 - kMergeSavings), true));
 }
 
-// A cut makes at most one unprintable piece printable, so a branch with more unprintable pieces
-// than levels left under the depth bound cannot complete, and the search makes no cut there: two
-// I-beams need two levels, and with one allowed no cut is made (every cut of one beam leaves the
-// other unprintable).
-TEST(Search, CutsNoBranchThatCannotCompleteWithinTheDepthBound) {
-  SearchSettings settings = strict_settings(135, i_beam(), 300);
-  const NodePtr prints = make_node(box(20, 20, 10), std::nullopt, settings);
-  const NodePtr does_not = make_node(i_beam(), std::nullopt, settings);
-  const std::vector<NodePtr> pieces{prints, does_not, does_not};
-  EXPECT_TRUE(may_complete_within(pieces, 3));
-  EXPECT_TRUE(may_complete_within(pieces, 2));
-  EXPECT_FALSE(may_complete_within(pieces, 1));
-  EXPECT_TRUE(may_complete_within({prints}, 0));
-
-  auto search = [&](int max_depth, bool restart) {
-    settings.params.max_depth = max_depth;
-    settings.restart = restart;
-    Rng rng(3);
-    SearchMonitor monitor;
-    // Fresh roots for each search: nodes keep what the search found on them.
-    return run_search({make_node(i_beam(), std::nullopt, settings), make_node(i_beam(), std::nullopt, settings)},
-                      settings, rng, monitor);
-  };
-  for (const bool restart : {false, true}) {
-    SCOPED_TRACE(restart ? "restarting" : "one search");
-    const SearchOutcome shallow = search(1, restart);
-    EXPECT_EQ(shallow.cuts, 0);
-    EXPECT_TRUE(shallow.improvements.empty());
-    EXPECT_GT(search(2, restart).cuts, 0);
-  }
-  const SearchOutcome deep = search(2, true);
-  ASSERT_FALSE(deep.improvements.empty());
-  EXPECT_EQ(deep.improvements.back().partition.parts, 4);
-}
-
 // Without restarts a thread's search ends where it backtracks out of depth 0, as the paper's does:
 // the same search as the first of the restarting one (same random sequence), so it finds the same
 // partitions up to there, and it leaves most of a large budget unspent.

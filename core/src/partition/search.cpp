@@ -212,11 +212,10 @@ class Search {
     }
     fewest_possible_ = static_cast<int>(fewest_parts_from(roots));
     // One search ends when it backtracks out of depth 0; restart until the cut budget is spent
-    // (when asked to), keeping the best partition and its depth bound. Roots that cannot complete
-    // within the bound get no cut, so no restart either.
+    // (when asked to), keeping the best partition and its depth bound.
     do {
       recurse(roots, 0);
-    } while (settings_.restart && searching() && can_complete(roots, 0));
+    } while (settings_.restart && searching());
     outcome_.cuts = cuts_;
     return outcome_;
   }
@@ -237,7 +236,7 @@ class Search {
     primitives.bases = randomised_area_order(*part->primitives.bases, rng_);
     std::reverse(primitives.bases.begin(), primitives.bases.end());  // pop from the back, largest first
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
-    while (can_complete(parts, depth) && searching()) {
+    while (depth < max_depth_ && searching()) {
       const CutProposal proposal = propose(*part, primitives);
       --budget_;
       ++cuts_;
@@ -265,7 +264,7 @@ class Search {
               }
             }
           }
-        } else if (can_complete(next, depth + 1) && may_improve(next)) {
+        } else if (may_improve(next)) {
           recurse(next, depth + 1);
         }
       }
@@ -331,11 +330,6 @@ class Search {
   static const FaceGraph& graph_of(const Node& part) {
     if (!part.primitives.graph) part.primitives.graph = std::make_shared<const FaceGraph>(part.mesh);
     return *part.primitives.graph;
-  }
-
-  // Whether the levels from `depth` to the depth bound can still complete a partition of `parts`.
-  bool can_complete(const std::vector<NodePtr>& parts, int depth) const {
-    return may_complete_within(parts, max_depth_ - depth);
   }
 
   bool may_improve(const std::vector<NodePtr>& parts) const {
@@ -824,11 +818,6 @@ std::size_t fewest_parts_from(const std::vector<NodePtr>& pieces) {
 bool may_improve_on(const std::vector<NodePtr>& pieces, int best, bool count_merged_parts) {
   const auto bound = static_cast<std::size_t>(best) + (count_merged_parts ? kMergeSavings : 0);
   return fewest_parts_from(pieces) < bound;
-}
-
-bool may_complete_within(const std::vector<NodePtr>& pieces, int levels) {
-  const auto unprintable = std::count_if(pieces.begin(), pieces.end(), [](const NodePtr& n) { return !n->printable(); });
-  return unprintable <= levels;
 }
 
 SearchSettings alone(const SearchSettings& settings, std::size_t parts) {

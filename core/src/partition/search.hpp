@@ -158,12 +158,6 @@ inline constexpr std::size_t kMergeSavings = 3;
 // improve, the cuts only spend time: the search does not go there.
 bool may_improve_on(const std::vector<NodePtr>& pieces, int best, bool count_merged_parts);
 
-// Whether `levels` more levels of the search can complete a partition of `pieces`: each level cuts
-// one piece, so it makes at most one unprintable piece printable. Below a branch that cannot
-// complete, the cuts find nothing (8-18 % of a search's cuts at 135° went there): the search does
-// not cut there.
-bool may_complete_within(const std::vector<NodePtr>& pieces, int levels);
-
 // Settings for searching a piece of `parts` parts alone, where only fewer parts can replace them:
 // its leaves are not merged with the rest's there, and the depth bound keeps to partitions of fewer
 // parts (a piece of three: one cut).
