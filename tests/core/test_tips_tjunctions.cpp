@@ -171,13 +171,10 @@ TEST(ShellWalk, StampsUsedUpStartAfresh) {
 }
 
 // Each shell's component sizes, largest first, found the slow way: graph distances by breadth-first
-// search over the inside voxels, then each shell's voxels grouped by 26-neighbour flood fill.
+// search over the inside voxels, then each shell's voxels grouped by 26-neighbour flood fill (the
+// grid reads as outside beyond its bounds).
 std::vector<std::vector<std::size_t>> shell_sizes_by_flood_fill(const VoxelGrid& grid, const VoxelCoord& start,
                                                                 int shells) {
-  const VoxelCoord n = grid.dims();
-  auto inside = [&](const VoxelCoord& c) {
-    return c[0] >= 0 && c[1] >= 0 && c[2] >= 0 && c[0] < n[0] && c[1] < n[1] && c[2] < n[2] && grid.inside(c);
-  };
   std::vector<int> distance(grid.values().size(), -1);
   distance[grid.index(start)] = 0;
   std::vector<VoxelCoord> frontier{start};
@@ -189,7 +186,7 @@ std::vector<std::vector<std::size_t>> shell_sizes_by_flood_fill(const VoxelGrid&
         for (int step : {-1, 1}) {
           VoxelCoord m = c;
           m[a] += step;
-          if (inside(m) && distance[grid.index(m)] < 0) {
+          if (grid.inside(m) && distance[grid.index(m)] < 0) {
             distance[grid.index(m)] = k;
             next.push_back(m);
           }
@@ -213,15 +210,13 @@ std::vector<std::vector<std::size_t>> shell_sizes_by_flood_fill(const VoxelGrid&
         const VoxelCoord c = stack.back();
         stack.pop_back();
         ++size;
-        for (int dz = -1; dz <= 1; ++dz)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const VoxelCoord m{c[0] + dx, c[1] + dy, c[2] + dz};
-              if (inside(m) && distance[grid.index(m)] == k && !done[grid.index(m)]) {
-                done[grid.index(m)] = 1;
-                stack.push_back(m);
-              }
-            }
+        for (const VoxelCoord& d : neighbour_offsets26()) {
+          const VoxelCoord m{c[0] + d[0], c[1] + d[1], c[2] + d[2]};
+          if (grid.inside(m) && distance[grid.index(m)] == k && !done[grid.index(m)]) {
+            done[grid.index(m)] = 1;
+            stack.push_back(m);
+          }
+        }
       }
       shell.push_back(size);
     }
