@@ -431,10 +431,13 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const FaceGraph& graph,
   SideVolume side_volume(volumes);
   // The growths are independent and take most of the time, so they run on the pool; the volumes
   // (SideVolume keeps per-pass state) follow on this thread.
+  // One bed height below the part along every unit normal (n·p ≥ −|p|), rather than a pass over the
+  // points per growth: the heights only order vertices, and the bed stays out of reach.
+  double farthest = 0.0;
+  for (const Vec3& p : graph.points) farthest = std::max(farthest, p.norm());
+  const double bed = -farthest - reach;
   auto grow = [&](const Vec3& n) {
-    double lowest = std::numeric_limits<double>::infinity();
-    for (const Vec3& p : graph.points) lowest = std::min(lowest, n.dot(p));
-    return TipCandidate{n, grow_printable_region(graph, seeds, n, lowest - reach, -n, ctx, GrowthVolume::not_needed)};
+    return TipCandidate{n, grow_printable_region(graph, seeds, n, bed, -n, ctx, GrowthVolume::not_needed)};
   };
   auto measure = [&](TipCandidate& c) {
     c.volume = side_volume(anchor_of(c.build_direction), c.build_direction, -c.growth.stop_height);
