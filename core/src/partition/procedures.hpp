@@ -177,6 +177,10 @@ struct Tip {
   Vec3 direction;  // unit vector pointing out of the tip
 };
 std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx);
+// The same on the part's detection_grid (voxel_grid.hpp), which a piece asked for both tips and
+// T-junctions voxelises once.
+class VoxelGrid;
+std::vector<Tip> detect_tips(const VoxelGrid& detection, TaskPool* pool = nullptr);
 // Algorithm 2: the largest printable sub-part grown from the tip over 30 sampled cap normals, the 5
 // best refined towards their limiting faces.
 std::optional<CutProposal> extract_tip(const Mesh& part, const Tip& tip, const ProcedureContext& ctx, Rng& rng);
@@ -194,6 +198,7 @@ struct TJunction {
   Vec3 wide_centre;
 };
 std::vector<TJunction> detect_t_junctions(const Mesh& part, const ProcedureContext& ctx);
+std::vector<TJunction> detect_t_junctions(const VoxelGrid& detection, TaskPool* pool = nullptr);
 std::optional<CutProposal> split_t_junction(const Mesh& part, const TJunction& junction,
                                             const ProcedureContext& ctx, Rng& rng);
 

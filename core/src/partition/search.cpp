@@ -6,6 +6,7 @@
 #include "resting_regions.hpp"
 #include "task_pool.hpp"
 #include "union_cut.hpp"
+#include "voxel_grid.hpp"
 
 #include <splitprint/core/errors.hpp>
 #include <splitprint/core/first_layer.hpp>
@@ -290,7 +291,8 @@ class Search {
     } else if (r < p.p_base + p.p_tip) {
       if (!primitives.tips_detected) {
         if (!known.tips) {
-          known.tips = detect_tips(part.mesh, settings_.ctx);
+          known.tips = detect_tips(detection_of(part), settings_.ctx.pool);
+          if (known.junctions) known.detection.reset();
           known.tip_extractions.resize(known.tips->size());
           if (!known.tips->empty()) known.tip_volumes = tip_volume_grid(part.mesh, settings_.ctx.pool);
         }
@@ -309,7 +311,8 @@ class Search {
     } else if (r < p.p_base + p.p_tip + p.p_t_junction) {
       if (!primitives.junctions_detected) {
         if (!known.junctions) {
-          known.junctions = detect_t_junctions(part.mesh, settings_.ctx);
+          known.junctions = detect_t_junctions(detection_of(part), settings_.ctx.pool);
+          if (known.tips) known.detection.reset();
           known.junction_splits.resize(known.junctions->size());
         }
         primitives.junctions = shuffled_indices(known.junctions->size(), rng_);
@@ -324,6 +327,14 @@ class Search {
       }
     }
     return proposal ? *proposal : random_plane(part.mesh, rng_);
+  }
+
+  // The piece's detection grid, voxelised for whichever of its tips and T-junctions is asked for
+  // first and dropped once both are known.
+  const VoxelGrid& detection_of(const Node& part) const {
+    Node::Primitives& known = part.primitives;
+    if (!known.detection) known.detection = std::make_shared<const VoxelGrid>(detection_grid(part.mesh, settings_.ctx.pool));
+    return *known.detection;
   }
 
   // The piece's flat arrays, built once for its usable bases, base and tip extractions.

@@ -48,6 +48,8 @@ struct Node {
   };
   struct Primitives {
     std::shared_ptr<const FaceGraph> graph;  // for every procedure on the piece (read-only)
+    // The detection grid (voxel_grid.hpp) of whichever of tips and junctions is known, for the other.
+    std::shared_ptr<const VoxelGrid> detection;
     std::optional<std::vector<PlanarRegion>> bases;  // usable_bases, before the randomised order
     std::optional<std::vector<Tip>> tips;
     std::shared_ptr<const TipVolumeGrid> tip_volumes;  // with the tips (read-only)

@@ -18,7 +18,6 @@ namespace splitprint::core::partition {
 
 namespace {
 
-constexpr int kResolution = 100;
 constexpr int kSampleStride = 5;     // every fifth voxel along each axis
 constexpr int kMaxDistance = 20;     // largest shell radius, in graph steps
 constexpr double kComponentRatio = 3.0;
@@ -125,7 +124,10 @@ class ShellWalks {
 }  // namespace
 
 std::vector<TJunction> detect_t_junctions(const Mesh& part, const ProcedureContext& ctx) {
-  const VoxelGrid grid = voxelise(part, kResolution, ctx.pool);
+  return detect_t_junctions(detection_grid(part, ctx.pool), ctx.pool);
+}
+
+std::vector<TJunction> detect_t_junctions(const VoxelGrid& grid, TaskPool* pool) {
   const VoxelCoord& n = grid.dims();
   // Sample on the lattice offset by half a stride, so that thin shapes are not missed by the origin.
   // The planes of samples are independent of each other; their detections join in plane order.
@@ -133,7 +135,7 @@ std::vector<TJunction> detect_t_junctions(const Mesh& part, const ProcedureConte
   const auto planes = static_cast<std::size_t>(n[2] > first ? (n[2] - first + kSampleStride - 1) / kSampleStride : 0);
   std::vector<std::vector<Detection>> found(planes);
   ShellWalks walks(grid);
-  for_each_index(ctx.pool, planes, [&](std::size_t plane) {
+  for_each_index(pool, planes, [&](std::size_t plane) {
     const int z = first + static_cast<int>(plane) * kSampleStride;
     std::unique_ptr<ShellWalk> walk = walks.take();
     for (int y = first; y < n[1]; y += kSampleStride) {

@@ -18,7 +18,6 @@ namespace splitprint::core::partition {
 
 namespace {
 
-constexpr int kResolution = 100;  // voxels along the longest side, as in the paper
 // À trous levels: level l samples the 3×3×3 template at a step of 2^l voxels (2^l - 1 zeros inserted
 // between its taps), so tips up to about 2^(levels) voxels across respond.
 constexpr int kLevels = 4;
@@ -393,8 +392,10 @@ class SideVolume {
 
 }  // namespace
 
+std::vector<Tip> detect_tips(const VoxelGrid& detection, TaskPool* pool) { return tips_in_grid(detection, pool); }
+
 std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx) {
-  return tips_in_grid(voxelise(part, kResolution, ctx.pool), ctx.pool);
+  return tips_in_grid(detection_grid(part, ctx.pool), ctx.pool);
 }
 
 std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part, TaskPool* pool) {

@@ -184,6 +184,8 @@ VoxelGrid voxelise(const Mesh& mesh, int resolution, TaskPool* pool) {
   return grid;
 }
 
+VoxelGrid detection_grid(const Mesh& part, TaskPool* pool) { return voxelise(part, kDetectionResolution, pool); }
+
 std::span<const VoxelCoord> neighbour_offsets26() {
   static const std::vector<VoxelCoord> offsets = [] {
     std::vector<VoxelCoord> all;

@@ -64,6 +64,11 @@ class VoxelGrid {
 // taken in chunks on `pool` (when given); the grid is the same either way.
 VoxelGrid voxelise(const Mesh& mesh, int resolution = 100, TaskPool* pool = nullptr);
 
+// The grid tips (§4.2) and T-junctions (§4.3) are detected on: 100 voxels along the part's longest
+// side, as in the paper.
+constexpr int kDetectionResolution = 100;
+VoxelGrid detection_grid(const Mesh& part, TaskPool* pool = nullptr);
+
 // The 26 offsets to a voxel's neighbours across faces, edges and corners.
 std::span<const VoxelCoord> neighbour_offsets26();
 
