@@ -429,14 +429,14 @@ std::optional<CutProposal> extract_tip(const Mesh& part, const FaceGraph& graph,
     }
     return Vec3(top + 0.1 * (seed_centroid - top) - inset * seed_normal);
   };
-  SideVolume side_volume(volumes);
-  // The growths are independent and take most of the time, so they run on the pool; the volumes
-  // (SideVolume keeps per-pass state) follow on this thread.
   // One bed height below the part along every unit normal (n·p ≥ −|p|), rather than a pass over the
   // points per growth: the heights only order vertices, and the bed stays out of reach.
   double farthest = 0.0;
   for (const Vec3& p : graph.points) farthest = std::max(farthest, p.norm());
   const double bed = -farthest - reach;
+  SideVolume side_volume(volumes);
+  // The growths are independent and take most of the time, so they run on the pool; the volumes
+  // (SideVolume keeps per-pass state) follow on this thread.
   auto grow = [&](const Vec3& n) {
     return TipCandidate{n, grow_printable_region(graph, seeds, n, bed, -n, ctx, GrowthVolume::not_needed)};
   };
