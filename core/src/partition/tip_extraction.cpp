@@ -395,7 +395,7 @@ class SideVolume {
 std::vector<Tip> detect_tips(const VoxelGrid& detection, TaskPool* pool) { return tips_in_grid(detection, pool); }
 
 std::vector<Tip> detect_tips(const Mesh& part, const ProcedureContext& ctx) {
-  return tips_in_grid(detection_grid(part, ctx.pool), ctx.pool);
+  return detect_tips(detection_grid(part, ctx.pool), ctx.pool);
 }
 
 std::shared_ptr<const TipVolumeGrid> tip_volume_grid(const Mesh& part, TaskPool* pool) {
