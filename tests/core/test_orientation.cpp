@@ -21,6 +21,26 @@ TEST(Orientation, BoxRestsOnItsLargestFaceFirst) {
   EXPECT_TRUE(r.report.printable);
 }
 
+// A caller that turns down the box's largest faces (as one whose printer they do not fit on would)
+// gets the first printable direction it accepts: the next largest faces.
+TEST(Orientation, GoesOnPastAPrintableDirectionTheCallerTurnsDown) {
+  const auto b = test::box(1, 4, 6);
+  core::OrientationOptions options;
+  int asked = 0;
+  options.accept = [&](const Vec3& d) {
+    ++asked;
+    return std::abs(d.x()) < 0.5;
+  };
+  const auto r = core::find_build_direction(b, 135, options);
+  ASSERT_TRUE(r.printable);
+  EXPECT_GE(asked, 2);
+  EXPECT_NEAR(std::abs(r.build_direction.y()), 1.0, 1e-12);
+  EXPECT_TRUE(core::check_printable(b, core::bed_plane(b, r.build_direction), 135).printable);
+
+  options.accept = [](const Vec3&) { return false; };
+  EXPECT_FALSE(core::find_build_direction(b, 135, options).printable);
+}
+
 TEST(Orientation, TOnItsStemIsTurnedOntoAFace) {
   const auto t = test::extruded_bitmap({"###", " # ", " # "}, 1.0, 1.0);
   const auto r = core::find_build_direction(t, 135);

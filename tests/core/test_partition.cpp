@@ -704,13 +704,33 @@ TEST(FewestGroups, TiesGoToTheCoverMetFirstAndNoCoverGivesNone) {
   EXPECT_TRUE(fewest_groups(std::vector<LeafSet>{a, b | c | 8}, a | b | c).empty());
 }
 
-// An I-beam too long to stand on end (240 mm against the bed's 210 mm height) prints in no
+// A slab 260 × 200 × 30 mm prints from any face, but on a bed of 250 × 210 mm and 270 mm high it fits
+// only standing on one of its 200 × 30 mm ends: not on the faces the direction search tries first.
+TEST(PrintableDirection, FindsThePoseThatFitsWhenTheFirstPrintableOneDoesNot) {
+  const Mesh slab = box(260, 200, 30);
+  SearchSettings settings;
+  settings.ctx = procedure_context(150, 260);
+  settings.bed = BuildVolume{250, 210, 270};
+  const auto d = printable_direction(slab, {}, settings);
+  ASSERT_TRUE(d);
+  EXPECT_NEAR(std::abs(d->x()), 1.0, 1e-9);
+  EXPECT_TRUE(printable_from(slab, *d, settings));
+
+  settings.bed = BuildVolume{250, 210, 210};  // then in no pose
+  EXPECT_FALSE(printable_direction(slab, {}, settings));
+}
+
+// An I-beam too long to stand on end (240 mm against the bed's 100 mm height) prints in no
 // direction at 135°: each flange overhangs one way or the other. Two parts do: cut through the
-// stem under the upper flange.
+// stem under the upper flange. (On a bed 210 mm high, three of quartered_beam's four parts print
+// together with the beam tilted 35° up from the bed, about 205 mm high; every tilt that spares
+// their faces the overhang is over 118 mm high, so the low bed keeps them apart.)
 Mesh i_beam() { return extruded_bitmap({"###", " # ", "###"}, 20, 240); }
+constexpr BuildVolume kBeamBed{250, 210, 100};
 
 SearchSettings strict_settings(double theta, const Mesh& model, int budget) {
   SearchSettings settings;
+  settings.bed = kBeamBed;
   settings.ctx = procedure_context(theta, bounding_box(model).longest_side());
   settings.ctx.tolerance.length_scale = bounding_box(model).diagonal();
   settings.params = table1_parameters(theta, budget);

@@ -609,8 +609,10 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   OrientationOptions options;
   options.tolerance = settings.ctx.tolerance;
   options.rank_unprintable = false;
+  // A piece that prints from one direction but fits the printer only along another is printable.
+  options.accept = [&](const Vec3& d) { return fits(mesh, d, settings.bed); };
   const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options, *screen);
-  if (found.printable && fits(mesh, found.build_direction, settings.bed)) return found.build_direction;
+  if (found.printable) return found.build_direction;
   return std::nullopt;
 }
 

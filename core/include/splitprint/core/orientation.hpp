@@ -3,6 +3,7 @@
 
 #include <splitprint/core/printability.hpp>
 
+#include <functional>
 #include <optional>
 
 namespace splitprint::core {
@@ -14,6 +15,10 @@ struct OrientationOptions {
   // When no candidate is printable, still find the least violating one (a few extra full checks);
   // callers that only need to know whether a printable direction exists turn this off.
   bool rank_unprintable = true;
+  // When set, a printable direction counts only if this accepts it (a caller that must fit the part
+  // in a build volume turns down a pose that does not fit), and the search goes on past one it
+  // turns down; such a direction is not ranked among the unprintable either.
+  std::function<bool(const Vec3&)> accept;
 };
 
 struct OrientationResult {
@@ -25,7 +30,7 @@ struct OrientationResult {
 };
 
 // Tries candidates from the large planar regions first (their inward normals), then a sphere sample;
-// returns the first printable one, or else (with rank_unprintable) the least violating of the few
+// returns the first printable one (that options.accept accepts), or else (with rank_unprintable) the least violating of the few
 // with the smallest overhang area. A cheap overhang screen spares the full check on most candidates.
 OrientationResult find_build_direction(const Mesh& mesh, double theta_crit_deg,
                                        const OrientationOptions& options = {});
