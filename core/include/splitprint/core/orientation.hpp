@@ -30,8 +30,9 @@ struct OrientationResult {
 };
 
 // Tries candidates from the large planar regions first (their inward normals), then a sphere sample;
-// returns the first printable one (that options.accept accepts), or else (with rank_unprintable) the least violating of the few
-// with the smallest overhang area. A cheap overhang screen spares the full check on most candidates.
+// returns the first printable one that options.accept accepts, or else (with rank_unprintable) the
+// least violating of the few with the smallest overhang area. A cheap overhang screen spares the
+// full check on most candidates.
 OrientationResult find_build_direction(const Mesh& mesh, double theta_crit_deg,
                                        const OrientationOptions& options = {});
 
