@@ -79,7 +79,10 @@ OrientationResult find_build_direction(const Mesh& mesh, double theta_crit_deg, 
   auto consider = [&](const Vec3& d) {
     PrintabilityReport report = check_printable(mesh, bed_plane(mesh, d), theta_crit_deg, options.tolerance);
     ++best.full_checks;
-    if (report.printable && options.accept && !options.accept(d)) return;
+    if (report.printable && options.accept && !options.accept(d)) {
+      if (!best.turned_down) best.turned_down = d;
+      return;
+    }
     if (report.printable || !have_best || less_violating(report, best.report)) {
       best.build_direction = d;
       best.printable = report.printable;

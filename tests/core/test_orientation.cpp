@@ -36,6 +36,8 @@ TEST(Orientation, GoesOnPastAPrintableDirectionTheCallerTurnsDown) {
   EXPECT_GE(asked, 2);
   EXPECT_NEAR(std::abs(r.build_direction.y()), 1.0, 1e-12);
   EXPECT_TRUE(core::check_printable(b, core::bed_plane(b, r.build_direction), 135).printable);
+  ASSERT_TRUE(r.turned_down);
+  EXPECT_NEAR(std::abs(r.turned_down->x()), 1.0, 1e-12);
 
   options.accept = [](const Vec3&) { return false; };
   EXPECT_FALSE(core::find_build_direction(b, 135, options).printable);

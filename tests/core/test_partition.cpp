@@ -720,6 +720,37 @@ TEST(PrintableDirection, FindsThePoseThatFitsWhenTheFirstPrintableOneDoesNot) {
   EXPECT_FALSE(printable_direction(slab, {}, settings));
 }
 
+// A bar 300 × 100 × 50 mm standing on its largest face overshoots the 250 × 210 bed along its length
+// only: the split halves it there.
+TEST(SizeSplit, HalvesTheAxisThatOvershootsTheBedMost) {
+  const Mesh bar = box(300, 100, 50);
+  const CutProposal split = size_split(bar, Vec3::UnitZ(), BuildVolume{});
+  EXPECT_NEAR(std::abs(split.plane.normal.x()), 1.0, 1e-9);
+  EXPECT_NEAR(split.plane.signed_distance(Vec3(150, 50, 25)), 0.0, 1e-9);
+  EXPECT_NEAR(split.plane.signed_distance(split.anchor), 0.0, 1e-9);
+  // Standing on its end (300 mm high against 210), the cut is across its height.
+  const CutProposal across = size_split(bar, Vec3::UnitX(), BuildVolume{});
+  EXPECT_NEAR(std::abs(across.plane.normal.x()), 1.0, 1e-9);
+  // Lying on its side on a bed 80 mm high, its 100 mm width is what overshoots the most (1.25×).
+  const CutProposal low = size_split(bar, Vec3::UnitY(), BuildVolume{350, 210, 80});
+  EXPECT_NEAR(std::abs(low.plane.normal.y()), 1.0, 1e-9);
+}
+
+// A 300 mm cube prints from any face but fits the 250 × 210 × 210 bed in no pose; the search's own
+// procedures leave it whole (its faces are bases it prints from entirely) and random planes
+// seldom make every piece small enough. Halving what overshoots makes eight parts that fit.
+TEST(Partition, ACubeTooLargeForTheBedIsCutIntoPartsThatFit) {
+  const Mesh cube = box(300, 300, 300);
+  SearchSettings settings;
+  settings.ctx = procedure_context(150, 300);
+  const NodePtr node = make_node(cube, std::nullopt, settings);
+  EXPECT_FALSE(node->printable());
+  ASSERT_TRUE(node->oversized_direction);
+  EXPECT_TRUE(prints_from(cube, *node->oversized_direction, settings.ctx));
+  const PartitionResult result = checked_partition(cube, 150, 100);
+  EXPECT_EQ(result.parts.size(), 8u);
+}
+
 // An I-beam too long to stand on end (240 mm against the bed's 100 mm height) prints in no
 // direction at 135°: each flange overhangs one way or the other. Two parts do: cut through the
 // stem under the upper flange. (On a bed 210 mm high, three of quartered_beam's four parts print
@@ -730,10 +761,16 @@ constexpr BuildVolume kBeamBed{250, 210, 100};
 
 SearchSettings strict_settings(double theta, const Mesh& model, int budget) {
   SearchSettings settings;
-  settings.bed = kBeamBed;
   settings.ctx = procedure_context(theta, bounding_box(model).longest_side());
   settings.ctx.tolerance.length_scale = bounding_box(model).diagonal();
   settings.params = table1_parameters(theta, budget);
+  return settings;
+}
+
+// The I-beam's settings, strict at 135°, on kBeamBed.
+SearchSettings beam_settings() {
+  SearchSettings settings = strict_settings(135, i_beam(), 300);
+  settings.bed = kBeamBed;
   return settings;
 }
 
@@ -759,7 +796,7 @@ SlicedBeam sliced_beam(const SearchSettings& settings) {
 }
 
 TEST(SearchPiecesAgain, FindsThePiecesSplitIntoThreeOrMoreParts) {
-  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SearchSettings settings = beam_settings();
   const SlicedBeam t = sliced_beam(settings);
   ASSERT_FALSE(t.beam->printable());
   for (const auto& leaf : t.leaves) ASSERT_TRUE(leaf->printable());
@@ -771,7 +808,7 @@ TEST(SearchPiecesAgain, FindsThePiecesSplitIntoThreeOrMoreParts) {
 }
 
 TEST(SearchPiecesAgain, ASearchOfThePieceAloneMakesItTwoParts) {
-  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SearchSettings settings = beam_settings();
   const SlicedBeam t = sliced_beam(settings);
   PartitionOptions options;
   options.threads = 2;
@@ -823,7 +860,7 @@ QuarteredBeam quartered_beam(const SearchSettings& settings) {
 }
 
 TEST(FewestPartsFrom, OneForEachPieceThatPrintsTwoForEachThatDoesNot) {
-  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SearchSettings settings = beam_settings();
   const NodePtr block = make_node(box(10, 10, 10), std::nullopt, settings);
   const NodePtr beam = make_node(i_beam(), std::nullopt, settings);
   ASSERT_TRUE(block->printable());
@@ -837,7 +874,7 @@ TEST(FewestPartsFrom, OneForEachPieceThatPrintsTwoForEachThatDoesNot) {
 // A piece searched alone replaces its parts only with fewer, so its search goes no deeper than
 // that many cuts; its leaves are not merged with the rest's there.
 TEST(SearchAlone, DepthBoundKeepsToFewerParts) {
-  SearchSettings settings = strict_settings(135, i_beam(), 300);
+  SearchSettings settings = beam_settings();
   settings.count_merged_parts = true;
   ASSERT_EQ(settings.params.max_depth, 15);
   EXPECT_EQ(alone(settings, 3).params.max_depth, 1);
@@ -852,7 +889,7 @@ TEST(SearchAlone, DepthBoundKeepsToFewerParts) {
 // groups of that kind are searched at once (two threads); the second, whose parts the first took,
 // is left alone: the volumes add up to the beam's once.
 TEST(SearchGroupsAgain, ThreePartsOfDifferentCutsSearchedAsOneMakeTwo) {
-  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SearchSettings settings = beam_settings();
   ASSERT_FALSE(settings.count_merged_parts);
   const QuarteredBeam t = quartered_beam(settings);
   ASSERT_FALSE(t.beam->printable());
@@ -887,7 +924,7 @@ TEST(SearchGroupsAgain, ThreePartsOfDifferentCutsSearchedAsOneMakeTwo) {
 // The groups' and pieces' searches run side by side, one thread each; which ends first changes
 // nothing: their results are taken in search order, and their random streams are numbered so.
 TEST(SearchAlone, SideBySideSearchesGiveTheSameResultEveryTime) {
-  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SearchSettings settings = beam_settings();
   PartitionOptions options;
   options.threads = 2;
   auto same = [](const FoundPartition& a, const FoundPartition& b) {
@@ -923,7 +960,7 @@ TEST(SearchAlone, SideBySideSearchesGiveTheSameResultEveryTime) {
 // A cancel asked for while the groups' searches run side by side stops them both, even searches
 // that end before the first 200 ms poll, and reaches the caller; the stage names what was searched.
 TEST(SearchAlone, ACancelStopsTheSearchesSideBySide) {
-  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SearchSettings settings = beam_settings();
   const QuarteredBeam t = quartered_beam(settings);
   std::vector<std::string> stages;
   PartitionOptions options;
@@ -950,7 +987,7 @@ TEST(SearchAlone, ACancelStopsTheSearchesSideBySide) {
 // than the best found: a printable piece makes one part at least, an unprintable one two. Where
 // merges are counted, a few parts over the best may still merge below it.
 TEST(Search, ABranchIsSearchedOnlyWhileItMayMakeFewerParts) {
-  const SearchSettings settings = strict_settings(135, i_beam(), 300);
+  const SearchSettings settings = beam_settings();
   const NodePtr prints = make_node(box(20, 20, 10), std::nullopt, settings);
   const NodePtr does_not = make_node(i_beam(), std::nullopt, settings);
   ASSERT_TRUE(prints->printable());

@@ -297,7 +297,7 @@ std::vector<Plane> LeafCells::planes_of(LeafSet set) const {
 std::shared_ptr<Node> union_node(const Mesh& mesh, const NodePtr& piece, std::vector<Plane> planes,
                                  std::span<const Vec3> hints, const SearchSettings& settings) {
   auto node = std::make_shared<Node>();
-  node->build_direction = printable_direction(mesh, hints, settings);
+  node->build_direction = printable_direction(mesh, hints, settings, &node->oversized_direction);
   node->volume = signed_volume(mesh);
   node->mesh = mesh;
   node->input_piece = piece;

@@ -141,7 +141,7 @@ std::vector<NodePtr> apply_cut(const NodePtr& parent, const CutProposal& proposa
     const double side = extracted ? proposal.extracted_side : -proposal.extracted_side;
     hints.push_back(Vec3(proposal.plane.normal * side));
     auto node = std::make_shared<Node>();
-    node->build_direction = printable_direction(mesh, hints, settings);
+    node->build_direction = printable_direction(mesh, hints, settings, &node->oversized_direction);
     node->volume = signed_volume(mesh);
     node->mesh = mesh;
     node->parent = parent;
@@ -176,6 +176,7 @@ struct LevelPrimitives {
   std::vector<std::size_t> bases;
   std::vector<std::size_t> tips;
   std::vector<std::size_t> junctions;
+  bool size_split_offered = false;
   bool tips_detected = false;
   bool junctions_detected = false;
 };
@@ -276,6 +277,12 @@ class Search {
   // Picks a procedure by the Table 1 probabilities; a procedure with nothing left to offer (or no
   // result) falls back to a random plane.
   CutProposal propose(const Node& part, LevelPrimitives& primitives) {
+    // A piece too large to print whole, though it prints from some direction, is first halved
+    // across its pose (Algorithm 3's procedures know nothing of the printer's size).
+    if (part.oversized_direction && !primitives.size_split_offered) {
+      primitives.size_split_offered = true;
+      return size_split(part.mesh, *part.oversized_direction, settings_.bed);
+    }
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     const SearchParameters& p = settings_.params;
     const double r = uniform(rng_);
@@ -585,13 +592,14 @@ std::shared_ptr<Node> make_node(const Mesh& mesh, std::optional<Vec3> hint, cons
   auto node = std::make_shared<Node>();
   std::vector<Vec3> hints;
   if (hint) hints.push_back(*hint);
-  node->build_direction = printable_direction(mesh, hints, settings);
+  node->build_direction = printable_direction(mesh, hints, settings, &node->oversized_direction);
   node->volume = signed_volume(mesh);
   node->mesh = mesh;
   return node;
 }
 
-std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings) {
+std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings,
+                                        std::optional<Vec3>* oversized) {
   // The last hint is screened before its full check: should it fail, the direction search needs
   // the screen anyway, and a hint the screen rules out does not print from it (the screen's bound
   // is a lower one), so its full check is spared.
@@ -603,7 +611,10 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
       make_screen();
       if (screen->rules_out(screen->violation_lower_bound(d))) continue;
     }
-    if (printable_from(mesh, d, settings)) return d;
+    if (prints_from(mesh, d, settings.ctx)) {
+      if (fits(mesh, d, settings.bed)) return d;
+      if (oversized && !*oversized) *oversized = d;
+    }
   }
   if (!screen) make_screen();
   OrientationOptions options;
@@ -613,7 +624,23 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   options.accept = [&](const Vec3& d) { return fits(mesh, d, settings.bed); };
   const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options, *screen);
   if (found.printable) return found.build_direction;
+  if (oversized && !*oversized) *oversized = found.turned_down;
   return std::nullopt;
+}
+
+CutProposal size_split(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
+  const Eigen::Matrix4d pose = print_pose(mesh, direction, bed);
+  const Eigen::Matrix3d rotation = pose.topLeftCorner<3, 3>();
+  const Vec3 shift = pose.topRightCorner<3, 1>();
+  const BoundingBox posed = bounding_box(posed_along(mesh, direction, bed));
+  const Vec3 limit(bed.x, bed.y, bed.z);
+  Eigen::Index axis = 0;
+  (posed.extent().array() / limit.array()).maxCoeff(&axis);
+  CutProposal proposal;
+  const Vec3 middle = rotation.transpose() * (0.5 * (posed.min + posed.max) - shift);
+  proposal.plane = Plane::through_point(rotation.transpose().col(axis), middle);
+  proposal.anchor = middle;
+  return proposal;
 }
 
 const SearchOutcome::Improvement* SearchOutcome::best_within(int cut_limit) const {

@@ -24,6 +24,9 @@ using NodePtr = std::shared_ptr<const Node>;
 struct Node {
   Mesh mesh;
   std::optional<Vec3> build_direction;  // set when the piece is printable (and fits) that way
+  // Set when only its size keeps it from printing: it prints from this direction, but in no pose
+  // found does it fit the build volume.
+  std::optional<Vec3> oversized_direction;
   double volume = 0.0;
   NodePtr parent;                       // the piece this was cut from (null for the input's pieces)
   Plane cut;                            // the plane that cut `parent`
@@ -118,8 +121,15 @@ struct SearchOutcome {
 bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSettings& settings);
 
 // A direction the piece prints from (and fits the build volume): the hints first, in order (cheap),
-// then find_build_direction; none when neither finds one.
-std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings);
+// then find_build_direction; none when neither finds one. Then `oversized`, when given, is set to
+// the first direction met that the piece prints from in a pose too large for the build volume.
+std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings,
+                                        std::optional<Vec3>* oversized = nullptr);
+
+// For a piece that prints from `direction` but does not fit the build volume: the plane through
+// the middle of its posed extent across the bed axis it overshoots most (relative to that axis), so
+// each side is half as long there.
+CutProposal size_split(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed);
 
 // A piece judged for printability: the hinted direction first, then find_build_direction.
 std::shared_ptr<Node> make_node(const Mesh& mesh, std::optional<Vec3> hint, const SearchSettings& settings);

@@ -27,6 +27,8 @@ struct OrientationResult {
   bool printable = false;
   int candidates_tried = 0;   // directions considered
   int full_checks = 0;        // of those, how many the cheap overhang screen passed to check_printable
+  // The first printable direction options.accept turned down, if any.
+  std::optional<Vec3> turned_down;
 };
 
 // Tries candidates from the large planar regions first (their inward normals), then a sphere sample;
