@@ -751,6 +751,19 @@ TEST(Partition, ACubeTooLargeForTheBedIsCutIntoPartsThatFit) {
   EXPECT_EQ(result.parts.size(), 8u);
 }
 
+// On a bed of 80 mm every way the cube needs four pieces along each axis: 63 halvings, more than
+// the search's 15 levels, so a size split halves its halves in the same step.
+TEST(Partition, ACubeManyTimesTheBedsSizeIsHalvedInOneStep) {
+  const Mesh cube = box(300, 300, 300);
+  PartitionOptions options;
+  options.theta_crit_deg = 150;
+  options.cut_budget = 100;
+  options.bed = BuildVolume{80, 80, 80};
+  const PartitionResult result = partition_mesh(cube, options);
+  expect_valid_partition(cube, result, 150, options.bed);
+  EXPECT_EQ(result.parts.size(), 64u);
+}
+
 // An I-beam too long to stand on end (240 mm against the bed's 100 mm height) prints in no
 // direction at 135°: each flange overhangs one way or the other. Two parts do: cut through the
 // stem under the upper flange. (On a bed 210 mm high, three of quartered_beam's four parts print

@@ -239,11 +239,11 @@ class Search {
     std::reverse(primitives.bases.begin(), primitives.bases.end());  // pop from the back, largest first
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     while (depth < max_depth_ && searching()) {
+      const bool halving = part->oversized_direction && !primitives.size_split_offered;
       const CutProposal proposal = propose(*part, primitives);
-      --budget_;
-      ++cuts_;
-      monitor_.cuts.fetch_add(1, std::memory_order_relaxed);
+      count_cut();
       std::vector<NodePtr> pieces = apply_cut(part, proposal, next_cut_id_++, settings_);
+      if (halving) pieces = halved_to_fit(std::move(pieces));
       if (!pieces.empty()) {
         std::vector<NodePtr> next;
         next.reserve(parts.size() + pieces.size());
@@ -348,6 +348,37 @@ class Search {
   static const FaceGraph& graph_of(const Node& part) {
     if (!part.primitives.graph) part.primitives.graph = std::make_shared<const FaceGraph>(part.mesh);
     return *part.primitives.graph;
+  }
+
+  void count_cut() {
+    --budget_;
+    ++cuts_;
+    monitor_.cuts.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  // The halves of a size split, each halved again while it is too large and prints from some
+  // direction, all in one step of the search: a model several times the bed's size needs more
+  // halvings than the search has levels. Each halving counts as a cut.
+  std::vector<NodePtr> halved_to_fit(std::vector<NodePtr> pieces) {
+    std::vector<NodePtr> fitted;
+    while (!pieces.empty()) {
+      NodePtr piece = std::move(pieces.back());
+      pieces.pop_back();
+      if (!piece->oversized_direction) {
+        fitted.push_back(std::move(piece));
+        continue;
+      }
+      count_cut();
+      std::vector<NodePtr> halves =
+          apply_cut(piece, size_split(piece->mesh, *piece->oversized_direction, settings_.bed), next_cut_id_++, settings_);
+      if (halves.size() < 2) {
+        fitted.push_back(std::move(piece));  // the cut failed: the search takes the piece as it is
+        continue;
+      }
+      for (NodePtr& half : halves) pieces.push_back(std::move(half));
+    }
+    std::reverse(fitted.begin(), fitted.end());
+    return fitted;
   }
 
   bool may_improve(const std::vector<NodePtr>& parts) const {
@@ -604,6 +635,7 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   // the screen anyway, and a hint the screen rules out does not print from it (the screen's bound
   // is a lower one), so its full check is spared.
   std::optional<OverhangScreen> screen;
+  std::optional<Vec3> too_large;  // the first direction it prints from, too large that way
   auto make_screen = [&] { screen.emplace(mesh, settings.ctx.theta_crit_deg, settings.ctx.tolerance); };
   for (std::size_t i = 0; i < hints.size(); ++i) {
     const Vec3& d = hints[i];
@@ -613,7 +645,7 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
     }
     if (prints_from(mesh, d, settings.ctx)) {
       if (fits(mesh, d, settings.bed)) return d;
-      if (oversized && !*oversized) *oversized = d;
+      if (!too_large) too_large = d;
     }
   }
   if (!screen) make_screen();
@@ -624,7 +656,7 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   options.accept = [&](const Vec3& d) { return fits(mesh, d, settings.bed); };
   const OrientationResult found = find_build_direction(mesh, settings.ctx.theta_crit_deg, options, *screen);
   if (found.printable) return found.build_direction;
-  if (oversized && !*oversized) *oversized = found.turned_down;
+  if (oversized) *oversized = too_large ? too_large : found.turned_down;
   return std::nullopt;
 }
 

@@ -122,7 +122,8 @@ bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSetting
 
 // A direction the piece prints from (and fits the build volume): the hints first, in order (cheap),
 // then find_build_direction; none when neither finds one. Then `oversized`, when given, is set to
-// the first direction met that the piece prints from in a pose too large for the build volume.
+// the first direction met that the piece prints from in a pose too large for the build volume (or
+// to none).
 std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings,
                                         std::optional<Vec3>* oversized = nullptr);
 
