@@ -752,12 +752,14 @@ TEST(Partition, ACubeTooLargeForTheBedIsCutIntoPartsThatFit) {
 }
 
 // On a bed of 80 mm every way the cube needs four pieces along each axis: 63 halvings, more than
-// the search's 15 levels, so a size split halves its halves in the same step.
+// the search's 15 levels, so a size split halves its halves in the same step (each a cut of the
+// whole model's share of the budget, 140 here).
 TEST(Partition, ACubeManyTimesTheBedsSizeIsHalvedInOneStep) {
   const Mesh cube = box(300, 300, 300);
   PartitionOptions options;
   options.theta_crit_deg = 150;
-  options.cut_budget = 100;
+  options.cut_budget = 200;
+  options.threads = 1;
   options.bed = BuildVolume{80, 80, 80};
   const PartitionResult result = partition_mesh(cube, options);
   expect_valid_partition(cube, result, 150, options.bed);

@@ -364,7 +364,7 @@ class Search {
     while (!pieces.empty()) {
       NodePtr piece = std::move(pieces.back());
       pieces.pop_back();
-      if (!piece->oversized_direction) {
+      if (!piece->oversized_direction || budget_ <= 0) {  // the budget bounds the halvings too
         fitted.push_back(std::move(piece));
         continue;
       }
