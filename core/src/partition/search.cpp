@@ -239,11 +239,17 @@ class Search {
     std::reverse(primitives.bases.begin(), primitives.bases.end());  // pop from the back, largest first
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     while (depth < max_depth_ && searching()) {
-      const bool halving = part->oversized_direction && !primitives.size_split_offered;
-      const CutProposal proposal = propose(*part, primitives);
-      count_cut();
-      std::vector<NodePtr> pieces = apply_cut(part, proposal, next_cut_id_++, settings_);
-      if (halving) pieces = halved_to_fit(std::move(pieces));
+      std::vector<NodePtr> pieces;
+      // A piece too large to print whole, though it prints from some direction, is first halved
+      // to fit (Algorithm 3's procedures know nothing of the printer's size).
+      if (part->oversized_direction && !primitives.size_split_offered) {
+        primitives.size_split_offered = true;
+        pieces = halved_to_fit(part);
+      } else {
+        const CutProposal proposal = propose(*part, primitives);
+        count_cut();
+        pieces = apply_cut(part, proposal, next_cut_id_++, settings_);
+      }
       if (!pieces.empty()) {
         std::vector<NodePtr> next;
         next.reserve(parts.size() + pieces.size());
@@ -277,12 +283,6 @@ class Search {
   // Picks a procedure by the Table 1 probabilities; a procedure with nothing left to offer (or no
   // result) falls back to a random plane.
   CutProposal propose(const Node& part, LevelPrimitives& primitives) {
-    // A piece too large to print whole, though it prints from some direction, is first halved
-    // across its pose (Algorithm 3's procedures know nothing of the printer's size).
-    if (part.oversized_direction && !primitives.size_split_offered) {
-      primitives.size_split_offered = true;
-      return size_split(part.mesh, *part.oversized_direction, settings_.bed);
-    }
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     const SearchParameters& p = settings_.params;
     const double r = uniform(rng_);
@@ -356,11 +356,11 @@ class Search {
     monitor_.cuts.fetch_add(1, std::memory_order_relaxed);
   }
 
-  // The halves of a size split, each halved again while it is too large and prints from some
-  // direction, all in one step of the search: a model several times the bed's size needs more
-  // halvings than the search has levels. Each halving counts as a cut.
-  std::vector<NodePtr> halved_to_fit(std::vector<NodePtr> pieces) {
-    std::vector<NodePtr> fitted;
+  // The oversized piece's size split, each half halved again while it is too large and prints from
+  // some direction, all in one step of the search: a model several times the bed's size needs more
+  // halvings than the search has levels. Each halving counts as a cut. Empty when the first fails.
+  std::vector<NodePtr> halved_to_fit(const NodePtr& oversized) {
+    std::vector<NodePtr> pieces{oversized}, fitted;
     while (!pieces.empty()) {
       NodePtr piece = std::move(pieces.back());
       pieces.pop_back();
@@ -377,6 +377,7 @@ class Search {
       }
       for (NodePtr& half : halves) pieces.push_back(std::move(half));
     }
+    if (fitted.size() == 1 && fitted.front() == oversized) return {};
     std::reverse(fitted.begin(), fitted.end());
     return fitted;
   }
@@ -661,15 +662,19 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
 }
 
 CutProposal size_split(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
-  const Eigen::Matrix4d pose = print_pose(mesh, direction, bed);
-  const Eigen::Matrix3d rotation = pose.topLeftCorner<3, 3>();
-  const Vec3 shift = pose.topRightCorner<3, 1>();
-  const BoundingBox posed = bounding_box(posed_along(mesh, direction, bed));
+  // The posed box up to the pose's shift, which the middle taken back to the mesh's frame drops.
+  const Eigen::Matrix3d rotation = print_pose(mesh, direction, bed).topLeftCorner<3, 3>();
+  Vec3 low = Vec3::Constant(std::numeric_limits<double>::infinity()), high = -low;
+  for (auto v : mesh.vertices()) {
+    const Vec3 p = rotation * mesh.point(v);
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
+  }
   const Vec3 limit(bed.x, bed.y, bed.z);
   Eigen::Index axis = 0;
-  (posed.extent().array() / limit.array()).maxCoeff(&axis);
+  ((high - low).array() / limit.array()).maxCoeff(&axis);
   CutProposal proposal;
-  const Vec3 middle = rotation.transpose() * (0.5 * (posed.min + posed.max) - shift);
+  const Vec3 middle = rotation.transpose() * (0.5 * (low + high));
   proposal.plane = Plane::through_point(rotation.transpose().col(axis), middle);
   proposal.anchor = middle;
   return proposal;
