@@ -22,6 +22,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <unordered_map>
 
 namespace splitprint::core::partition {
 
@@ -794,19 +795,19 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
 }
 
 std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& leaves) {
-  std::map<const Node*, std::pair<NodePtr, int>> inner;
+  // In order of first appearance, not of address: pieces alike in parts and volume (a cube's
+  // halves) must come in the same order every run.
+  std::vector<std::pair<NodePtr, int>> pieces;
+  std::unordered_map<const Node*, std::size_t> index_of;
   for (const auto& leaf : leaves) {
     for (NodePtr n = leaf->parent; n && n->parent; n = n->parent) {
-      auto& entry = inner[n.get()];
-      entry.first = n;
-      ++entry.second;
+      const auto [it, added] = index_of.try_emplace(n.get(), pieces.size());
+      if (added) pieces.emplace_back(n, 0);
+      ++pieces[it->second].second;
     }
   }
-  std::vector<std::pair<NodePtr, int>> pieces;
-  for (const auto& [key, entry] : inner) {
-    if (entry.second >= 3) pieces.push_back(entry);
-  }
-  std::sort(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) {
+  std::erase_if(pieces, [](const auto& piece) { return piece.second < 3; });
+  std::stable_sort(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) {
     return a.second != b.second ? a.second < b.second : a.first->volume > b.first->volume;
   });
   return pieces;

@@ -155,7 +155,7 @@ FoundPartition search_partition(const std::vector<NodePtr>& roots, const Partiti
                                 std::chrono::steady_clock::time_point* found_when = nullptr);
 
 // Pieces of the cut tree, other than the input's own components, that `leaves` split into at least
-// three parts: each with its leaf count, fewest first (ties: larger volume first).
+// three parts: each with its leaf count, fewest first (ties: larger volume first, then first met).
 std::vector<std::pair<NodePtr, int>> split_pieces(const std::vector<NodePtr>& leaves);
 
 // The fewest parts a partition completed from `pieces` can make (merges aside): one for each piece
