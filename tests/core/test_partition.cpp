@@ -720,25 +720,48 @@ TEST(PrintableDirection, FindsThePoseThatFitsWhenTheFirstPrintableOneDoesNot) {
   EXPECT_FALSE(printable_direction(slab, {}, settings));
 }
 
-// A bar 300 × 100 × 50 mm standing on its largest face overshoots the 250 × 210 bed along its length
-// only: the split halves it there.
-TEST(SizeSplit, HalvesTheAxisThatOvershootsTheBedMost) {
-  const Mesh bar = box(300, 100, 50);
-  const CutProposal split = size_split(bar, Vec3::UnitZ(), BuildVolume{});
-  EXPECT_NEAR(std::abs(split.plane.normal.x()), 1.0, 1e-9);
-  EXPECT_NEAR(split.plane.signed_distance(Vec3(150, 50, 25)), 0.0, 1e-9);
-  EXPECT_NEAR(split.plane.signed_distance(split.anchor), 0.0, 1e-9);
-  // Standing on its end (300 mm high against 210), the cut is across its height.
-  const CutProposal across = size_split(bar, Vec3::UnitX(), BuildVolume{});
-  EXPECT_NEAR(std::abs(across.plane.normal.x()), 1.0, 1e-9);
-  // Lying on its side on a bed 80 mm high, its 100 mm width is what overshoots the most (1.25×).
-  const CutProposal low = size_split(bar, Vec3::UnitY(), BuildVolume{350, 210, 80});
-  EXPECT_NEAR(std::abs(low.plane.normal.y()), 1.0, 1e-9);
+std::vector<Plane> slab_planes(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
+  std::vector<Plane> planes;
+  for (const CutProposal& cut : slab_cuts(mesh, direction, bed)) {
+    EXPECT_NEAR(cut.plane.signed_distance(cut.anchor), 0.0, 1e-9);
+    planes.push_back(cut.plane);
+  }
+  return planes;
+}
+
+// The planes are all across `axis`, at these offsets along it (in any order, either normal).
+void expect_offsets_along(const std::vector<Plane>& planes, const Vec3& axis, std::vector<double> expected) {
+  std::vector<double> offsets;
+  for (const Plane& p : planes) {
+    EXPECT_NEAR(std::abs(p.normal.dot(axis)), 1.0, 1e-9);
+    offsets.push_back(p.offset * p.normal.dot(axis));
+  }
+  std::sort(offsets.begin(), offsets.end());
+  ASSERT_EQ(offsets.size(), expected.size());
+  for (std::size_t i = 0; i < offsets.size(); ++i) EXPECT_NEAR(offsets[i], expected[i], 1e-9);
+}
+
+// A box posed on the 250 × 210 × 210 bed is cut into the fewest equal slabs that fit across the
+// axis it overshoots most.
+TEST(SlabCuts, CutTheFewestEqualSlabsThatFit) {
+  // 300 mm on its 250 mm axis: halved.
+  expect_offsets_along(slab_planes(box(300, 100, 50), Vec3::UnitZ(), BuildVolume{}), Vec3::UnitX(), {150});
+  // 600 mm: three slabs of 200, where halving twice would make four.
+  expect_offsets_along(slab_planes(box(600, 100, 50), Vec3::UnitZ(), BuildVolume{}), Vec3::UnitX(), {200, 400});
+  // 500 mm is two bed lengths exactly: two slabs, not three.
+  expect_offsets_along(slab_planes(box(500, 100, 50), Vec3::UnitZ(), BuildVolume{}), Vec3::UnitX(), {250});
+  // 500 mm across the 210 mm axis is halved too: each half turns to lie along the 250 mm one.
+  expect_offsets_along(slab_planes(box(100, 500, 50), Vec3::UnitZ(), BuildVolume{}), Vec3::UnitY(), {250});
+  // Standing on its end, 300 mm high against 210: cut across its height.
+  expect_offsets_along(slab_planes(box(300, 100, 50), Vec3::UnitX(), BuildVolume{}), Vec3::UnitX(), {150});
+  // On its end and 700 mm high: four slabs, none turns.
+  expect_offsets_along(slab_planes(box(700, 100, 50), Vec3::UnitX(), BuildVolume{}), Vec3::UnitX(),
+                       {175, 350, 525});
 }
 
 // A 300 mm cube prints from any face but fits the 250 × 210 × 210 bed in no pose; the search's own
 // procedures leave it whole (its faces are bases it prints from entirely) and random planes
-// seldom make every piece small enough. Halving what overshoots makes eight parts that fit.
+// seldom make every piece small enough. Slab cuts make eight parts that fit.
 TEST(Partition, ACubeTooLargeForTheBedIsCutIntoPartsThatFit) {
   const Mesh cube = box(300, 300, 300);
   SearchSettings settings;
@@ -751,10 +774,24 @@ TEST(Partition, ACubeTooLargeForTheBedIsCutIntoPartsThatFit) {
   EXPECT_EQ(result.parts.size(), 8u);
 }
 
-// On a bed of 80 mm every way the cube needs four pieces along each axis: 63 halvings, more than
-// the search's 15 levels, so a size split halves its halves in the same step (each a cut of the
-// whole model's share of the budget, 140 here).
-TEST(Partition, ACubeManyTimesTheBedsSizeIsHalvedInOneStep) {
+// A 600 × 500 × 40 mm slab lying flat prints in 6 parts: three slabs of 200 mm across its length,
+// each halved across its 500 mm once turned along the bed's 250 mm. Halving what overshoots most
+// made 8 (300 × 250 halves, each halved again across its 300 mm).
+TEST(Partition, ASlabTooLargeForTheBedIsCutIntoTheFewestSlabs) {
+  const Mesh slab = box(600, 500, 40);
+  PartitionOptions options;
+  options.theta_crit_deg = 150;
+  options.cut_budget = 200;
+  options.threads = 1;
+  const PartitionResult result = partition_mesh(slab, options);
+  expect_valid_partition(slab, result, 150, options.bed);
+  EXPECT_EQ(result.parts.size(), 6u);
+}
+
+// On a bed of 80 mm every way the cube needs four pieces along each axis: 63 cuts, more than the
+// search's 15 levels, so the slab cuts make them all in one step (each a cut of the whole model's
+// share of the budget, 140 here).
+TEST(Partition, ACubeManyTimesTheBedsSizeIsSlicedInOneStep) {
   const Mesh cube = box(300, 300, 300);
   PartitionOptions options;
   options.theta_crit_deg = 150;

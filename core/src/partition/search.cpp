@@ -14,6 +14,7 @@
 #include <splitprint/core/plane_cut.hpp>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -177,7 +178,7 @@ struct LevelPrimitives {
   std::vector<std::size_t> bases;
   std::vector<std::size_t> tips;
   std::vector<std::size_t> junctions;
-  bool size_split_offered = false;
+  bool slab_cuts_offered = false;
   bool tips_detected = false;
   bool junctions_detected = false;
 };
@@ -241,11 +242,11 @@ class Search {
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     while (depth < max_depth_ && searching()) {
       std::vector<NodePtr> pieces;
-      // A piece too large to print whole, though it prints from some direction, is first halved
-      // to fit (Algorithm 3's procedures know nothing of the printer's size).
-      if (part->oversized_direction && !primitives.size_split_offered) {
-        primitives.size_split_offered = true;
-        pieces = halved_to_fit(part);
+      // A piece too large to print whole, though it prints from some direction, is first cut into
+      // slabs that fit (Algorithm 3's procedures know nothing of the printer's size).
+      if (part->oversized_direction && !primitives.slab_cuts_offered) {
+        primitives.slab_cuts_offered = true;
+        pieces = sliced_to_fit(part);
       } else {
         const CutProposal proposal = propose(*part, primitives);
         count_cut();
@@ -357,30 +358,52 @@ class Search {
     monitor_.cuts.fetch_add(1, std::memory_order_relaxed);
   }
 
-  // The oversized piece's size split, each half halved again while it is too large and prints from
-  // some direction, all in one step of the search: a model several times the bed's size needs more
-  // halvings than the search has levels. Each halving counts as a cut. Empty when the first fails.
-  std::vector<NodePtr> halved_to_fit(const NodePtr& oversized) {
-    std::vector<NodePtr> pieces{oversized}, fitted;
-    while (!pieces.empty()) {
-      NodePtr piece = std::move(pieces.back());
-      pieces.pop_back();
-      if (!piece->oversized_direction || budget_ <= 0) {  // the budget bounds the halvings too
+  // The oversized piece cut into slabs (slab_cuts), and a slab still too large (in the pose
+  // its own direction search finds) cut again, all in one step of the search: a model several
+  // times the bed's size needs more cuts than the search has levels. Each plane that cuts
+  // a slab counts as a cut, and the budget bounds them. Empty when no plane cut the piece.
+  std::vector<NodePtr> sliced_to_fit(const NodePtr& oversized) {
+    std::vector<NodePtr> pending{oversized}, fitted;
+    while (!pending.empty()) {
+      NodePtr piece = std::move(pending.back());
+      pending.pop_back();
+      std::vector<NodePtr> slabs{piece};
+      if (piece->oversized_direction) {
+        for (const CutProposal& proposal : slab_cuts(piece->mesh, *piece->oversized_direction, settings_.bed)) {
+          std::vector<NodePtr> next;
+          for (NodePtr& slab : slabs) {
+            std::vector<NodePtr> cut;
+            if (budget_ > 0 && crosses(slab->mesh, proposal.plane)) {
+              count_cut();
+              cut = apply_cut(slab, proposal, next_cut_id_++, settings_);
+            }
+            if (cut.size() < 2) cut.assign(1, std::move(slab));  // missed or failed: the slab as it is
+            next.insert(next.end(), cut.begin(), cut.end());
+          }
+          slabs = std::move(next);
+        }
+      }
+      if (slabs.size() == 1) {
         fitted.push_back(std::move(piece));
-        continue;
+      } else {
+        pending.insert(pending.end(), slabs.rbegin(), slabs.rend());  // taken in order
       }
-      count_cut();
-      std::vector<NodePtr> halves =
-          apply_cut(piece, size_split(piece->mesh, *piece->oversized_direction, settings_.bed), next_cut_id_++, settings_);
-      if (halves.size() < 2) {
-        fitted.push_back(std::move(piece));  // the cut failed: the search takes the piece as it is
-        continue;
-      }
-      for (NodePtr& half : halves) pieces.push_back(std::move(half));
     }
     if (fitted.size() == 1 && fitted.front() == oversized) return {};
-    std::reverse(fitted.begin(), fitted.end());
     return fitted;
+  }
+
+  // Whether the plane passes through the mesh's interior: vertices lie on both sides of it.
+  static bool crosses(const Mesh& mesh, const Plane& plane) {
+    const double margin = 1e-9 * std::max(1.0, bounding_box(mesh).diagonal());
+    bool below = false, above = false;
+    for (auto v : mesh.vertices()) {
+      const double d = plane.signed_distance(mesh.point(v));
+      below |= d < -margin;
+      above |= d > margin;
+      if (below && above) return true;
+    }
+    return false;
   }
 
   bool may_improve(const std::vector<NodePtr>& parts) const {
@@ -662,8 +685,8 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
   return std::nullopt;
 }
 
-CutProposal size_split(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
-  // The posed box up to the pose's shift, which the middle taken back to the mesh's frame drops.
+std::vector<CutProposal> slab_cuts(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
+  // The posed box up to the pose's shift, which the offsets taken back to the mesh's frame drop.
   const Eigen::Matrix3d rotation = print_pose(mesh, direction, bed).topLeftCorner<3, 3>();
   Vec3 low = Vec3::Constant(std::numeric_limits<double>::infinity()), high = -low;
   for (auto v : mesh.vertices()) {
@@ -671,14 +694,24 @@ CutProposal size_split(const Mesh& mesh, const Vec3& direction, const BuildVolum
     low = low.cwiseMin(p);
     high = high.cwiseMax(p);
   }
-  const Vec3 limit(bed.x, bed.y, bed.z);
+  const Vec3 extent = high - low;
   Eigen::Index axis = 0;
-  ((high - low).array() / limit.array()).maxCoeff(&axis);
-  CutProposal proposal;
-  const Vec3 middle = rotation.transpose() * (0.5 * (low + high));
-  proposal.plane = Plane::through_point(rotation.transpose().col(axis), middle);
-  proposal.anchor = middle;
-  return proposal;
+  (extent.array() / Vec3(bed.x, bed.y, bed.z).array()).maxCoeff(&axis);
+  // A slab turns about the build direction as it likes, so across the bed its length may take the
+  // bed's longer side; a side that is a whole number of those up to rounding takes that number
+  // (the fit test has a slack of its own).
+  const double limit = axis == 2 ? bed.z : std::max(bed.x, bed.y);
+  const int slabs = std::max(2, static_cast<int>(std::ceil(extent[axis] / (limit * (1.0 + 1e-9)))));
+  std::vector<CutProposal> cuts(static_cast<std::size_t>(slabs - 1));
+  for (int k = 1; k < slabs; ++k) {
+    // Through the middle of the posed box but for the axis (two slabs: its centre).
+    Vec3 at = 0.5 * (low + high);
+    at[axis] = ((slabs - k) * low[axis] + k * high[axis]) / slabs;
+    CutProposal& cut = cuts[static_cast<std::size_t>(k - 1)];
+    cut.anchor = rotation.transpose() * at;
+    cut.plane = Plane::through_point(rotation.transpose().col(axis), cut.anchor);
+  }
+  return cuts;
 }
 
 const SearchOutcome::Improvement* SearchOutcome::best_within(int cut_limit) const {

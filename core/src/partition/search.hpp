@@ -127,10 +127,11 @@ bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSetting
 std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings,
                                         std::optional<Vec3>* oversized = nullptr);
 
-// For a piece that prints from `direction` but does not fit the build volume: the plane through
-// the middle of its posed extent across the bed axis it overshoots most (relative to that axis), so
-// each side is half as long there.
-CutProposal size_split(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed);
+// For a piece that prints from `direction` but does not fit the build volume: the cuts that make
+// equal slabs of it across the bed axis its pose overshoots most (relative to that axis), as few
+// as fit there (the bed's longer side for the two across it, which a slab may turn to), and at
+// least two. Halving again and again would make 4 slabs of a side 2.4 times the bed's, where 3 fit.
+std::vector<CutProposal> slab_cuts(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed);
 
 // A piece judged for printability: the hinted direction first, then find_build_direction.
 std::shared_ptr<Node> make_node(const Mesh& mesh, std::optional<Vec3> hint, const SearchSettings& settings);
