@@ -1,11 +1,13 @@
-// `splitprint check MODEL --theta DEG [--up X,Y,Z] [--orient] [--tolerance strict|paper] [--json]`:
-// validates the model and reports whether it prints without support (the paper's CPA and SF
-// conditions), optionally searching for a build direction that makes it so.
+// `splitprint check MODEL --theta DEG [--up X,Y,Z] [--orient] [--bed X,Y,Z] [--tolerance strict|paper]
+// [--json]`: validates the model and reports whether it prints without support (the paper's CPA and
+// SF conditions), optionally searching for a build direction that makes it so; with --bed, also
+// whether its print pose fits that build volume (and the search takes only poses that fit).
 
 #include "commands.hpp"
 #include "model_options.hpp"
 
 #include <splitprint/core/orientation.hpp>
+#include <splitprint/core/partition.hpp>
 #include <splitprint/core/printability.hpp>
 
 #include <nlohmann/json.hpp>
@@ -29,16 +31,32 @@ struct CheckCommand {
   double theta_crit_deg = 0.0;
   std::vector<double> up{0.0, 0.0, 1.0};
   bool orient = false;
+  std::string bed;  // empty: the build volume is not judged
   std::string tolerance = "strict";
   bool json = false;
 };
 
-struct Outcome {
-  core::Vec3 build_direction;
-  core::PrintabilityReport report;
+// The model's size in its print pose along a direction, and whether that fits the build volume.
+struct Fit {
+  core::Vec3 posed_size;
+  bool fits = false;
 };
 
+Fit fit_along(const core::Mesh& mesh, const core::Vec3& direction, const core::BuildVolume& bed) {
+  core::Mesh posed = mesh;
+  const Eigen::Matrix4d pose = core::print_pose(mesh, direction, bed);
+  core::transform(posed, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
+  return {core::bounding_box(posed).extent(), core::fits_build_volume(posed, bed)};
+}
+
 nlohmann::json vec_json(const core::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json fit_json(const Fit& f) { return {{"fits", f.fits}, {"posed_size_mm", vec_json(f.posed_size)}}; }
+
+void print_fit(const Fit& f, const core::BuildVolume& bed) {
+  std::printf("  build volume %g x %g x %g mm: print pose %.4g x %.4g x %.4g mm, %s\n", bed.x, bed.y, bed.z,
+              f.posed_size.x(), f.posed_size.y(), f.posed_size.z(), f.fits ? "fits" : "DOES NOT FIT");
+}
 
 nlohmann::json report_json(const core::PrintabilityReport& r) {
   return {{"printable", r.printable},
@@ -71,7 +89,7 @@ void print_report(const core::PrintabilityReport& r) {
 }
 
 void print_direction(const char* what, const core::Vec3& d) {
-  std::printf("%s (%.6g, %.6g, %.6g)\n", what, d.x(), d.y(), d.z());
+  std::printf("%s (%.6g, %.6g, %.6g)\n", what, d.x() + 0.0, d.y() + 0.0, d.z() + 0.0);  // no "-0"
 }
 
 void run(const CheckCommand& command) {
@@ -90,15 +108,26 @@ void run(const CheckCommand& command) {
       command.tolerance == "paper" ? core::PrintabilityTolerance::paper(core::bounding_box(mesh).longest_side())
                                    : core::PrintabilityTolerance::strict();
 
-  const Outcome given{up.normalized(),
-                      core::check_printable(mesh, core::bed_plane(mesh, up), command.theta_crit_deg, tolerance)};
+  const std::optional<core::BuildVolume> bed =
+      command.bed.empty() ? std::nullopt : std::optional<core::BuildVolume>(parse_bed(command.bed));
+
+  const core::Vec3 given_direction = up.normalized();
+  const core::PrintabilityReport given =
+      core::check_printable(mesh, core::bed_plane(mesh, up), command.theta_crit_deg, tolerance);
+  const std::optional<Fit> given_fit = bed ? std::optional<Fit>(fit_along(mesh, given_direction, *bed)) : std::nullopt;
   std::optional<core::OrientationResult> search;
+  std::optional<Fit> search_fit;
   if (command.orient) {
     core::OrientationOptions options;
     options.tolerance = tolerance;
+    if (bed) options.accept = [&](const core::Vec3& d) { return fit_along(mesh, d, *bed).fits; };
     search = core::find_build_direction(mesh, command.theta_crit_deg, options);
+    if (bed) search_fit = fit_along(mesh, search->build_direction, *bed);
   }
-  const bool printable = search ? search->printable : given.report.printable;
+  const bool printable =
+      search ? search->printable : given.printable && (!given_fit || given_fit->fits);
+  // Prints some way, but no such pose fits: the search names the first it turned down.
+  const std::optional<core::Vec3> too_large = search && !search->printable ? search->turned_down : std::nullopt;
 
   if (command.json) {
     nlohmann::json out{{"file", command.model.model},
@@ -106,15 +135,21 @@ void run(const CheckCommand& command) {
                        {"validation", validation_json(loaded)},
                        {"theta_crit_deg", command.theta_crit_deg},
                        {"tolerance", command.tolerance},
-                       {"build_direction", vec_json(given.build_direction)},
-                       {"report", report_json(given.report)},
+                       {"build_direction", vec_json(given_direction)},
+                       {"report", report_json(given)},
                        {"printable", printable}};
+    if (bed) {
+      out["bed_mm"] = {bed->x, bed->y, bed->z};
+      out["fit"] = fit_json(*given_fit);
+    }
     if (search) {
       out["orientation"] = {{"found", search->printable},
                             {"candidates_tried", search->candidates_tried},
                             {"full_checks", search->full_checks},
                             {"build_direction", vec_json(search->build_direction)},
                             {"report", report_json(search->report)}};
+      if (bed) out["orientation"]["fit"] = fit_json(*search_fit);
+      if (too_large) out["orientation"]["printable_but_too_large_along"] = vec_json(*too_large);
     }
     std::cout << out.dump(1) << "\n";
   } else {
@@ -126,22 +161,31 @@ void run(const CheckCommand& command) {
     std::printf("\n");
     for (const std::string& p : v.problems()) std::printf("  note: %s\n", p.c_str());
     std::printf("theta_crit %.4g deg, %s tolerance\n", command.theta_crit_deg, command.tolerance.c_str());
-    print_direction("build direction", given.build_direction);
-    print_report(given.report);
+    print_direction("build direction", given_direction);
+    print_report(given);
+    if (bed) print_fit(*given_fit, *bed);
     if (search) {
       std::printf("orientation search: %d directions tried, %d fully checked\n", search->candidates_tried,
                   search->full_checks);
       print_direction(search->printable ? "printable along" : "no printable direction found; least violating",
                       search->build_direction);
       print_report(search->report);
+      if (bed) print_fit(*search_fit, *bed);
+      if (too_large) print_direction("prints without support, but in no pose that fits the build volume, along", *too_large);
     }
   }
   std::fflush(stdout);
   if (!printable) {
-    throw CommandFailed(command.model.model + " does not print without support at theta " +
-                            std::to_string(command.theta_crit_deg) +
-                            (command.orient ? " in any direction tried" : " along the given build direction"),
-                        kNotPrintableExit);
+    std::string reason;
+    if (too_large) {
+      reason = " does not fit the build volume in any pose that prints without support";
+    } else if (!search && given.printable) {
+      reason = " does not fit the build volume along the given build direction";
+    } else {
+      reason = " does not print without support at theta " + std::to_string(command.theta_crit_deg) +
+               (command.orient ? " in any direction tried" : " along the given build direction");
+    }
+    throw CommandFailed(command.model.model + reason, kNotPrintableExit);
   }
 }
 
@@ -161,6 +205,10 @@ void add_check_command(CLI::App& app) {
       ->type_name("X,Y,Z");
   sub->add_flag("--orient", command->orient,
                 "Also search for a build direction that makes the model printable (exit status follows it)");
+  sub->add_option("--bed", command->bed,
+                  "Build volume X,Y,Z in mm: also judge whether the print pose fits it (and --orient takes only "
+                  "poses that fit)")
+      ->type_name("X,Y,Z");
   sub->add_option("--tolerance", command->tolerance,
                   "strict (numerical tolerances only) or paper (the authors' implementation: faces within 1% of "
                   "the longest side above the bed exempt, a small weighted overhang area allowed)")

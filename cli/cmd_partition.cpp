@@ -18,7 +18,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 namespace splitprint::cli {
 namespace {
@@ -39,17 +38,6 @@ struct PartitionCommand {
   double first_layer = 0.0;
   bool json = false;
 };
-
-core::BuildVolume parse_bed(const std::string& text) {
-  core::BuildVolume bed;
-  char c1 = 0, c2 = 0;
-  std::istringstream in(text);
-  if (!(in >> bed.x >> c1 >> bed.y >> c2 >> bed.z) || c1 != ',' || c2 != ',' || !(in >> std::ws).eof() ||
-      !(bed.x > 0 && bed.y > 0 && bed.z > 0)) {
-    throw CommandFailed("--bed wants three positive sizes in mm, X,Y,Z (e.g. 250,210,210), not \"" + text + "\"");
-  }
-  return bed;
-}
 
 // Distinct colours for the preview: hues spread by the golden ratio.
 std::array<unsigned char, 3> part_colour(int index) {

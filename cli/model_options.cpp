@@ -1,10 +1,13 @@
 #include "model_options.hpp"
 
+#include "commands.hpp"
+
 #include <splitprint/core/errors.hpp>
 
 #include <charconv>
 #include <cmath>
 #include <iostream>
+#include <sstream>
 
 namespace splitprint::cli {
 
@@ -52,6 +55,17 @@ LoadedModel ModelOptions::load() const {
   }
   if (loaded.scale != 1.0) core::scale_uniform(loaded.mesh, loaded.scale);
   return loaded;
+}
+
+core::BuildVolume parse_bed(const std::string& text) {
+  core::BuildVolume bed;
+  char c1 = 0, c2 = 0;
+  std::istringstream in(text);
+  if (!(in >> bed.x >> c1 >> bed.y >> c2 >> bed.z) || c1 != ',' || c2 != ',' || !(in >> std::ws).eof() ||
+      !(bed.x > 0 && bed.y > 0 && bed.z > 0)) {
+    throw CommandFailed("--bed wants three positive sizes in mm, X,Y,Z (e.g. 250,210,210), not \"" + text + "\"");
+  }
+  return bed;
 }
 
 }  // namespace splitprint::cli

@@ -1,9 +1,10 @@
 #pragma once
 // The model-loading options shared by every geometry subcommand (check, cut, partition):
-// MODEL, --repair, and --scale S / --size MM. Models arrive in arbitrary units; after load() the
+// MODEL, --repair, and --scale S / --size MM; and the build volume's --bed. Models arrive in arbitrary units; after load() the
 // mesh is in millimetres as the user asked, so later tolerances stated in mm mean what they say.
 
 #include <splitprint/core/mesh.hpp>
+#include <splitprint/core/partition.hpp>
 #include <splitprint/core/validate.hpp>
 
 #include <CLI/CLI.hpp>
@@ -35,5 +36,8 @@ struct ModelOptions {
   // Throws core::IoError for unreadable files and core::InvalidMesh for rejected meshes.
   LoadedModel load() const;
 };
+
+// --bed X,Y,Z (mm), as partition and check take it; throws CommandFailed naming the text.
+core::BuildVolume parse_bed(const std::string& text);
 
 }  // namespace splitprint::cli

@@ -87,6 +87,28 @@ TEST_F(CheckCommand, OrientReportsWhenNoDirectionExists) {
   EXPECT_NE(out.find("no printable direction found"), std::string::npos) << out;
 }
 
+// A bar 300 × 100 × 50 mm prints standing on any face, but on a 250 × 210 × 210 bed its 300 mm side
+// fits neither across the bed nor up; tilted, its overhangs are past 150° before it fits.
+TEST_F(CheckCommand, BedJudgesWhetherThePrintPoseFits) {
+  const auto bar = write("bar.stl", test::box(300, 100, 50));
+  std::string out;
+  EXPECT_EQ(check(quoted(bar) + " --theta 150", &out), 0) << out;  // no --bed: size is not judged
+  EXPECT_EQ(check(quoted(bar) + " --theta 150 --bed 250,210,210", &out), kNotPrintable) << out;
+  EXPECT_NE(out.find("print pose 300 x 100 x 50 mm, DOES NOT FIT"), std::string::npos) << out;
+  EXPECT_NE(out.find("does not fit the build volume along the given build direction"), std::string::npos) << out;
+  EXPECT_EQ(check(quoted(bar) + " --theta 150 --bed 250,210,210 --orient", &out), kNotPrintable) << out;
+  EXPECT_NE(out.find("does not fit the build volume in any pose that prints without support"), std::string::npos)
+      << out;
+  // A bed 310 mm long takes it as it lies.
+  ASSERT_EQ(check(quoted(bar) + " --theta 150 --bed 310,210,210 --orient --json", &out, true), 0) << out;
+  const auto j = nlohmann::json::parse(out);
+  EXPECT_TRUE(j["fit"]["fits"].get<bool>());
+  EXPECT_TRUE(j["orientation"]["fit"]["fits"].get<bool>());
+  EXPECT_NEAR(j["fit"]["posed_size_mm"][0].get<double>(), 300.0, 1e-9);
+  EXPECT_EQ(check(quoted(bar) + " --theta 150 --bed 250,210", &out), 1) << out;
+  EXPECT_NE(out.find("--bed wants three positive sizes"), std::string::npos) << out;
+}
+
 TEST_F(CheckCommand, PaperToleranceAcceptsWhatStrictRejects) {
   // A 45° chamfer 0.15 high on a 10-wide plate 0.4 deep, checked at θ = 130.
   const auto plate = write("plate.stl", test::extruded_convex_profile(
