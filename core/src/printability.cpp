@@ -18,9 +18,6 @@ namespace {
 using printability::kCosineSlack;
 using printability::kDegenerateArea2;
 
-// The faces around a vertex (or edge) hold material above it when their area-weighted normal points
-// down by more than rounding: Σ n·d < -kDownSlack · Σ |n|.
-constexpr double kDownSlack = 1e-12;
 
 // The loops below run over element indices, which, unlike the mesh's element ranges, do not skip
 // elements that a caller keeping status flags deleted without collecting the garbage.
@@ -57,8 +54,9 @@ struct Scratch {
   std::vector<std::uint8_t> mark;
 };
 
-bool holds_material_above(double down, double around) {
-  return around > 0.0 && down < -kDownSlack * around;
+// The faces around a vertex (or edge) hold material above it: PrintabilityTolerance::down_slack.
+bool holds_material_above(double down, double around, double down_slack) {
+  return around > 0.0 && down < -down_slack * around;
 }
 
 }  // namespace
@@ -173,7 +171,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
         down += face[f.idx()].down;
         around += face[f.idx()].area2;
       }
-      if (holds_material_above(down, around)) mark[i] |= kUnsupported;
+      if (holds_material_above(down, around, tolerance.down_slack)) mark[i] |= kUnsupported;
     }
   }
 
@@ -241,7 +239,7 @@ PrintabilityReport check_printable(const Mesh& mesh, const Plane& bed, double th
       const FaceScratch* other = twin.is_valid() ? &face[twin.idx()] : nullptr;
       const double down = fs.down + (other ? other->down : 0.0);
       const double around = fs.area2 + (other ? other->area2 : 0.0);
-      if (!holds_material_above(down, around)) continue;
+      if (!holds_material_above(down, around, tolerance.down_slack)) continue;
       at_minimum = true;
       if (other == nullptr || other->exempt || static_cast<int>(i) < twin.idx()) {
         report.unsupported_edges.push_back(mesh.edge_handle(h));

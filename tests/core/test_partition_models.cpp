@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <ostream>
@@ -26,13 +27,14 @@ struct ModelCase {
   double first_layer = 0.0;  // --first-layer MM
   const char* ridges = "prefer";  // --ridges
   bool expect_ridges = false;     // no ridge-free partition within the budget: prefer falls back
+  const char* bed = "250,210,210";  // --bed
 };
 
 // How gtest names a case in its output (a byte dump otherwise).
 void PrintTo(const ModelCase& c, std::ostream* os) {
   *os << c.file << " at " << c.theta << " deg, " << c.cuts << " cuts";
   if (c.first_layer > 0.0) *os << ", first layer " << c.first_layer << " mm";
-  *os << ", ridges " << c.ridges;
+  *os << ", ridges " << c.ridges << ", bed " << c.bed;
 }
 
 class PartitionModels : public ::testing::TestWithParam<ModelCase> {};
@@ -46,7 +48,7 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
   const std::string command = test::cli_path().string() + " partition " + path.string() + " --theta " +
                               std::to_string(c.theta) + " --size 150 --cuts " + std::to_string(c.cuts) +
                               " --seed 1 --first-layer " + std::to_string(c.first_layer) + " --ridges " + c.ridges +
-                              " --out " + out.string();
+                              " --bed " + c.bed + " --out " + out.string();
   ASSERT_EQ(test::run_command(command, &output), 0) << output;
 
   // Our own properties, on the parts as written, judged with the whole model's numerical
@@ -54,6 +56,7 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
   Mesh input = load_mesh(out / "preview.ply").mesh;
   PrintabilityTolerance tolerance = PrintabilityTolerance::strict();
   tolerance.length_scale = bounding_box(input).diagonal();
+  tolerance.down_slack = 0.0;
   FirstLayerRule first_layer;
   first_layer.min_thickness = c.first_layer;
   std::ifstream summary_file(out / "partition.json");
@@ -79,7 +82,9 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
       faces_and_vertices.check_ridges = false;
       EXPECT_TRUE(check_printable(part.mesh, Plane{Vec3::UnitZ(), 0.0}, c.theta, faces_and_vertices).printable) << name;
     }
-    EXPECT_TRUE(fits_build_volume(part.mesh, BuildVolume{})) << name;
+    BuildVolume bed;
+    ASSERT_EQ(std::sscanf(c.bed, "%lf,%lf,%lf", &bed.x, &bed.y, &bed.z), 3);
+    EXPECT_TRUE(fits_build_volume(part.mesh, bed)) << name;
     // partition.json says which parts have no first layer: slivers thin all over, which stay rare.
     const bool has_first_layer = !first_layer.active() || first_layer_trim(part.mesh, first_layer).has_value();
     EXPECT_EQ(summary["parts"][i]["first_layer"].get<bool>(), has_first_layer) << name;
@@ -144,7 +149,7 @@ TEST_P(PartitionModels, EveryPartPrintsAndTheCheckerAgrees) {
 
   // The independent checker (preview.ply is the scaled input the matrices map from).
   const std::string verify = test::shared_path("tools/verify-partition").string() + " " + (out / "preview.ply").string() +
-                             " " + out.string() + " --theta " + std::to_string(c.theta);
+                             " " + out.string() + " --theta " + std::to_string(c.theta) + " --bed " + c.bed;
   EXPECT_EQ(test::run_command(verify, &output), 0) << output;
 }
 
@@ -160,7 +165,11 @@ INSTANTIATE_TEST_SUITE_P(Shared, PartitionModels,
                                            ModelCase{"cad/casting.obj", 150, 200, 0.0, "prefer", true},
                                            ModelCase{"cad/bracket.stl", 150, 200, 0.0, "ignore"},
                                            // nothing within d_max = 15: the pieces' share searches deeper
-                                           ModelCase{"paper/knot.obj", 135, 3000, 0.0, "ignore"}));
+                                           ModelCase{"paper/knot.obj", 135, 3000, 0.0, "ignore"},
+                                           // 106 parts on a 20 mm bed; one wrote a vertex on a wall
+                                           // left vertical to 1e-16 whose normal tipped down, which
+                                           // the checker calls hanging
+                                           ModelCase{"paper/horse.obj", 150, 1000, 0.0, "prefer", true, "20,20,20"}));
 
 // Without the fallback, a model whose every partition has ridges gets none: a clear error, exit 4,
 // and nothing written.

@@ -182,6 +182,23 @@ TEST(Printability, TipInAVaultCeilingIsUnsupportedThoughNoFaceOverhangs) {
   EXPECT_TRUE(check(vault, Vec3(0, 0, -1), 150).printable);
 }
 
+// Whether a vertex without a lower neighbour holds material above it: its faces' area-weighted
+// normal points down by more than down_slack of their area. The vault's tip's faces lean 35-48°
+// from straight down, so theirs points down by 0.67-0.82 of it.
+TEST(Printability, ATipHangsWhenItsFacesPointDownByMoreThanTheSlack) {
+  const auto vault = test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
+                                                    {0, 2.5, 2, 2.5, 0},
+                                                    {0, 2, 1, 2, 0},
+                                                    {0, 2.5, 2, 2.5, 0},
+                                                    {0, 0, 0, 0, 0}},
+                                                   1.0, 3.0);
+  core::PrintabilityTolerance slack;
+  slack.down_slack = 0.6;
+  EXPECT_EQ(check(vault, kUp, 150, slack).unsupported_vertices.size(), 1u);
+  slack.down_slack = 0.9;
+  EXPECT_TRUE(check(vault, kUp, 150, slack).unsupported_vertices.empty());
+}
+
 TEST(Printability, AVertexWithinTheCheckersToleranceAboveItsLowestNeighbourHangs) {
   // The vault's tip at height 1 with one neighbour lowered to just below it.
   auto vault_with_neighbour_at = [](double height) {

@@ -346,9 +346,11 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   std::stable_sort(best.begin(), best.end(), [](const auto& a, const auto& b) { return a->volume > b->volume; });
   PrintabilityTolerance ridge_check = PrintabilityTolerance::strict();
   ridge_check.length_scale = base_settings.ctx.tolerance.length_scale;
-  // The parts as written are judged as verify-partition judges them: at θcrit, without margins.
+  // The parts as written are judged as verify-partition judges them: at θcrit, without margins or
+  // slack (a vertex on a wall left vertical to 1e-16 hangs there when its normal tips down at all).
   PrintabilityTolerance as_written = base_settings.ctx.tolerance;
   as_written.support_margin = 0.0;
+  as_written.down_slack = 0.0;
   for (std::size_t index = 0; index < best.size(); ++index) {
     const partition::NodePtr& leaf = best[index];
     PartitionPart part;

@@ -33,6 +33,11 @@ struct PrintabilityTolerance {
   // than the height tolerance. The partitioner judges with a margin that rounding its parts to
   // float32 cannot undo; 0 judges exactly as the independent checker does.
   double support_margin = 0.0;
+  // The faces around a vertex (or edge) with no lower neighbour hold material above it when their
+  // area-weighted normal points down by more than this fraction of their area: Σ n·d < −down_slack ·
+  // Σ |n|, so that rounding does not make a vertex on a vertical wall hang. The independent checker
+  // takes any Σ n·d < 0; the partitioner judges its written parts so (0).
+  double down_slack = 1e-12;
   static PrintabilityTolerance strict() { return {}; }
   static PrintabilityTolerance paper(double longest_side) {
     return {0.01 * longest_side, 0.001 * longest_side * longest_side, 0.0, false};
