@@ -197,6 +197,15 @@ TEST(Printability, ATipHangsWhenItsFacesPointDownByMoreThanTheSlack) {
   EXPECT_EQ(check(vault, kUp, 150, slack).unsupported_vertices.size(), 1u);
   slack.down_slack = 0.9;
   EXPECT_TRUE(check(vault, kUp, 150, slack).unsupported_vertices.empty());
+  // Upside down the ring's corners are the bottoms of valleys, their faces' normals pointing up by
+  // 0.4-0.5 of their area; a negative slack is a margin that must be cleared (the search keeps one).
+  const Vec3 down(0, 0, -1);
+  EXPECT_TRUE(check(vault, down, 150).printable);
+  slack.down_slack = -0.4;
+  EXPECT_TRUE(check(vault, down, 150, slack).unsupported_vertices.empty());
+  slack.down_slack = -0.5;
+  EXPECT_EQ(positions(vault, check(vault, down, 150, slack).unsupported_vertices),
+            (std::set<std::array<double, 3>>{{1, 1, 2.5}, {1, 3, 2.5}, {3, 1, 2.5}, {3, 3, 2.5}}));
 }
 
 TEST(Printability, AVertexWithinTheCheckersToleranceAboveItsLowestNeighbourHangs) {

@@ -40,6 +40,10 @@ constexpr int kLeftoverCuts = 50;
 // The search judges pieces this much stricter than θcrit: its rotations put limiting faces exactly
 // at its angle, and a part written as float32 STL must still pass at θcrit itself.
 constexpr double kAngleMarginDeg = 0.01;
+// Likewise a vertex's faces hold material above it, in the search, unless their area-weighted
+// normal points up by this fraction of their area (PrintabilityTolerance::down_slack): well above
+// float32's rounding of a wall's normal, and 6e-5° from horizontal.
+constexpr double kDownMargin = 1e-6;
 
 // Turns tried, and their step, when a part's float32 coordinates fail at θcrit (partition_mesh).
 constexpr int kRoundingTurns = 24;
@@ -254,6 +258,10 @@ PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options
   // in hand (92 nm at hands' 193 mm diagonal), as its angle keeps kAngleMarginDeg.
   base_settings.ctx.tolerance.support_margin =
       4.0 * std::numeric_limits<float>::epsilon() * base_settings.ctx.tolerance.length_scale;
+  // And a vertex with no lower neighbour hangs unless its faces' normal points up by a margin too:
+  // on a wall left vertical, rounding tips it down as often as up, and the checker calls any tip
+  // down hanging (a slab's axis-aligned cap, where a loop dips by less than the height tolerance).
+  base_settings.ctx.tolerance.down_slack = -kDownMargin;
   base_settings.params = table1_parameters(theta, budget);
   base_settings.bed = options.bed;
   base_settings.restart = options.restart_until_budget;

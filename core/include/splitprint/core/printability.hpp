@@ -36,7 +36,8 @@ struct PrintabilityTolerance {
   // The faces around a vertex (or edge) with no lower neighbour hold material above it when their
   // area-weighted normal points down by more than this fraction of their area: Σ n·d < −down_slack ·
   // Σ |n|, so that rounding does not make a vertex on a vertical wall hang. The independent checker
-  // takes any Σ n·d < 0; the partitioner judges its written parts so (0).
+  // takes any Σ n·d < 0; the partitioner judges its written parts so (0), and searches with a
+  // margin (negative: the normal must point up by that much).
   double down_slack = 1e-12;
   static PrintabilityTolerance strict() { return {}; }
   static PrintabilityTolerance paper(double longest_side) {
