@@ -729,6 +729,19 @@ std::vector<Plane> slab_planes(const Mesh& mesh, const Vec3& direction, const Bu
   return planes;
 }
 
+// Build directions a hair off straight down (as the direction search finds them) still pose a part
+// by a rotation, which takes the direction to +z.
+TEST(PrintPose, IsARotationForADirectionAlmostStraightDown) {
+  const Mesh cube = box(10, 10, 10);
+  for (const Vec3& d : {Vec3(5.94e-6, 5.93e-6, -1.0), Vec3(1e-9, 0, -1.0), Vec3(0, 0, -1.0), Vec3(1e-7, -2e-7, 1.0)}) {
+    const Eigen::Matrix4d pose = print_pose(cube, d, BuildVolume{});
+    const Eigen::Matrix3d r = pose.topLeftCorner<3, 3>();
+    EXPECT_LT((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12) << d.transpose();
+    EXPECT_NEAR(r.determinant(), 1.0, 1e-12) << d.transpose();
+    EXPECT_LT((r * d.normalized() - Vec3::UnitZ()).norm(), 1e-8) << d.transpose();  // 1e-12 off: taken as down
+  }
+}
+
 // The planes are all across `axis`, at these offsets along it (in any order, either normal).
 void expect_offsets_along(const std::vector<Plane>& planes, const Vec3& axis, std::vector<double> expected) {
   std::vector<double> offsets;

@@ -195,8 +195,10 @@ SearchParameters table1_parameters(double theta_crit_deg, int cut_budget) {
 }
 
 Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const BuildVolume& bed) {
+  // Normalised: for a direction a hair off straight down (1e-11), FromTwoVectors' quaternion is off
+  // unit length by 1e-6, and its matrix then no rotation (iron1 on a 40 × 30 × 50 bed).
   const Eigen::Matrix3d up =
-      Eigen::Quaterniond::FromTwoVectors(build_direction.normalized(), Vec3::UnitZ()).toRotationMatrix();
+      Eigen::Quaterniond::FromTwoVectors(build_direction.normalized(), Vec3::UnitZ()).normalized().toRotationMatrix();
   const Vec3 extent = rotated_bounds(mesh, up).extent();
   // Turn the footprint a quarter when its long side fits only along the bed's other axis.
   if ((extent.x() > bed.x || extent.y() > bed.y) && extent.y() <= bed.x && extent.x() <= bed.y) {
