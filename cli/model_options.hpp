@@ -1,7 +1,8 @@
 #pragma once
 // The model-loading options shared by every geometry subcommand (check, cut, partition):
-// MODEL, --repair, and --scale S / --size MM; and the build volume's --bed. Models arrive in arbitrary units; after load() the
-// mesh is in millimetres as the user asked, so later tolerances stated in mm mean what they say.
+// MODEL, --repair, and --scale S / --size MM; and the build volume's --bed. Models arrive in
+// arbitrary units; after load() the mesh is in millimetres as the user asked, so later tolerances
+// stated in mm mean what they say.
 
 #include <splitprint/core/mesh.hpp>
 #include <splitprint/core/partition.hpp>
