@@ -459,11 +459,15 @@ void expect_valid_partition(const Mesh& input, const PartitionResult& result, do
   EXPECT_NEAR(total, signed_volume(input), 1e-6 * signed_volume(input));
 }
 
-// partition_mesh at `theta` within `budget` cuts (0: the default), its result checked as above.
-PartitionResult checked_partition(const Mesh& input, double theta, int budget) {
+// partition_mesh at `theta` within `budget` cuts (0: the default), on `threads` (0: every hardware
+// thread) and `bed`, its result checked as above.
+PartitionResult checked_partition(const Mesh& input, double theta, int budget, int threads = 0,
+                                  const BuildVolume& bed = {}) {
   PartitionOptions options;
   options.theta_crit_deg = theta;
   options.cut_budget = budget;
+  options.threads = threads;
+  options.bed = bed;
   PartitionResult result = partition_mesh(input, options);
   expect_valid_partition(input, result, theta, options.bed);
   return result;
@@ -791,29 +795,14 @@ TEST(Partition, ACubeTooLargeForTheBedIsCutIntoPartsThatFit) {
 // each halved across its 500 mm once turned along the bed's 250 mm. Halving what overshoots most
 // made 8 (300 × 250 halves, each halved again across its 300 mm).
 TEST(Partition, ASlabTooLargeForTheBedIsCutIntoTheFewestSlabs) {
-  const Mesh slab = box(600, 500, 40);
-  PartitionOptions options;
-  options.theta_crit_deg = 150;
-  options.cut_budget = 200;
-  options.threads = 1;
-  const PartitionResult result = partition_mesh(slab, options);
-  expect_valid_partition(slab, result, 150, options.bed);
-  EXPECT_EQ(result.parts.size(), 6u);
+  EXPECT_EQ(checked_partition(box(600, 500, 40), 150, 200, 1).parts.size(), 6u);
 }
 
 // On a bed of 80 mm every way the cube needs four pieces along each axis: 63 cuts, more than the
 // search's 15 levels, so the slab cuts make them all in one step (each a cut of the whole model's
 // share of the budget, 140 here).
 TEST(Partition, ACubeManyTimesTheBedsSizeIsSlicedInOneStep) {
-  const Mesh cube = box(300, 300, 300);
-  PartitionOptions options;
-  options.theta_crit_deg = 150;
-  options.cut_budget = 200;
-  options.threads = 1;
-  options.bed = BuildVolume{80, 80, 80};
-  const PartitionResult result = partition_mesh(cube, options);
-  expect_valid_partition(cube, result, 150, options.bed);
-  EXPECT_EQ(result.parts.size(), 64u);
+  EXPECT_EQ(checked_partition(box(300, 300, 300), 150, 200, 1, BuildVolume{80, 80, 80}).parts.size(), 64u);
 }
 
 // An I-beam too long to stand on end (240 mm against the bed's 100 mm height) prints in no

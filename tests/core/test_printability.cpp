@@ -41,6 +41,16 @@ double area_around(const core::Mesh& m, core::Mesh::VertexHandle v) {
 // The T of a letter standing on its stem: arms 1×1 sticking out at height 2..3.
 core::Mesh t_on_its_stem() { return test::extruded_bitmap({"###", " # ", " # "}, 1.0, 1.0); }
 
+// The paper's Figure 3 convex arch: the ceiling dips to a tip at height 1 from a ring at 2-2.5.
+core::Mesh figure3_vault() {
+  return test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
+                                        {0, 2.5, 2, 2.5, 0},
+                                        {0, 2, 1, 2, 0},
+                                        {0, 2.5, 2, 2.5, 0},
+                                        {0, 0, 0, 0, 0}},
+                                       1.0, 3.0);
+}
+
 }  // namespace
 
 TEST(BedPlane, LowestPlaneAlongTheDirection) {
@@ -161,13 +171,7 @@ TEST(Printability, ConeOnItsTipIsSupportedByTheBedButNotInTheAir) {
 }
 
 TEST(Printability, TipInAVaultCeilingIsUnsupportedThoughNoFaceOverhangs) {
-  // The paper's Figure 3 convex arch: the ceiling dips to a tip at height 1 from a ring at 2-2.5.
-  const auto vault = test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
-                                                    {0, 2.5, 2, 2.5, 0},
-                                                    {0, 2, 1, 2, 0},
-                                                    {0, 2.5, 2, 2.5, 0},
-                                                    {0, 0, 0, 0, 0}},
-                                                   1.0, 3.0);
+  const auto vault = figure3_vault();
   const auto r = check(vault, kUp, 150);
   EXPECT_TRUE(r.overhang_faces.empty());
   // The steepest ceiling faces, between the ring's corners and middles, have normal (±½, ±½, -1).
@@ -186,12 +190,7 @@ TEST(Printability, TipInAVaultCeilingIsUnsupportedThoughNoFaceOverhangs) {
 // normal points down by more than down_slack of their area. The vault's tip's faces lean 35-48°
 // from straight down, so theirs points down by 0.67-0.82 of it.
 TEST(Printability, ATipHangsWhenItsFacesPointDownByMoreThanTheSlack) {
-  const auto vault = test::bottom_heightfield_slab({{0, 0, 0, 0, 0},
-                                                    {0, 2.5, 2, 2.5, 0},
-                                                    {0, 2, 1, 2, 0},
-                                                    {0, 2.5, 2, 2.5, 0},
-                                                    {0, 0, 0, 0, 0}},
-                                                   1.0, 3.0);
+  const auto vault = figure3_vault();
   core::PrintabilityTolerance slack;
   slack.down_slack = 0.6;
   EXPECT_EQ(check(vault, kUp, 150, slack).unsupported_vertices.size(), 1u);
