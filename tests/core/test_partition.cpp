@@ -742,7 +742,8 @@ TEST(PrintPose, IsARotationForADirectionAlmostStraightDown) {
     const Eigen::Matrix3d r = pose.topLeftCorner<3, 3>();
     EXPECT_LT((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12) << d.transpose();
     EXPECT_NEAR(r.determinant(), 1.0, 1e-12) << d.transpose();
-    EXPECT_LT((r * d.normalized() - Vec3::UnitZ()).norm(), 1e-8) << d.transpose();  // 1e-12 off: taken as down
+    // Within 1.4e-6 rad of straight down, Eigen takes a direction as straight down.
+    EXPECT_LT((r * d.normalized() - Vec3::UnitZ()).norm(), 1e-8) << d.transpose();
   }
 }
 
