@@ -166,10 +166,10 @@ INSTANTIATE_TEST_SUITE_P(Shared, PartitionModels,
                                            ModelCase{"cad/bracket.stl", 150, 200, 0.0, "ignore"},
                                            // nothing within d_max = 15: the pieces' share searches deeper
                                            ModelCase{"paper/knot.obj", 135, 3000, 0.0, "ignore"},
-                                           // 106 parts on a 20 mm bed; one wrote a vertex on a wall
-                                           // left vertical to 1e-16 whose normal tipped down, which
-                                           // the checker calls hanging
-                                           ModelCase{"paper/horse.obj", 150, 1000, 0.0, "prefer", true, "20,20,20"}));
+                                           // 49 parts on a 25 mm bed, most from slab cuts, whose caps
+                                           // leave walls vertical as written: a vertex there whose
+                                           // normal tips down at all the checker calls hanging
+                                           ModelCase{"paper/horse.obj", 150, 1000, 0.0, "prefer", false, "25,25,25"}));
 
 // Without the fallback, a model whose every partition has ridges gets none: a clear error, exit 4,
 // and nothing written.
