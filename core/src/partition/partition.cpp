@@ -26,6 +26,16 @@
 
 namespace splitprint::core {
 
+BoundingBox partition::rotated_bounds(const Mesh& mesh, const Eigen::Matrix3d& rotation) {
+  BoundingBox box{Vec3::Constant(std::numeric_limits<double>::infinity()), Vec3::Constant(-std::numeric_limits<double>::infinity())};
+  for (auto v : mesh.vertices()) {
+    const Vec3 p = rotation * mesh.point(v);
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+  return box;
+}
+
 namespace {
 
 constexpr double kRetractionMm = 2.0;
@@ -67,22 +77,11 @@ Mesh posed_as_written(const Mesh& mesh, const Eigen::Matrix4d& pose) {
   return posed;
 }
 
-// The bounds of the mesh turned by `rotation` (about the origin).
-BoundingBox rotated_bounds(const Mesh& mesh, const Eigen::Matrix3d& rotation) {
-  BoundingBox box{Vec3::Constant(std::numeric_limits<double>::infinity()), Vec3::Constant(-std::numeric_limits<double>::infinity())};
-  for (auto v : mesh.vertices()) {
-    const Vec3 p = rotation * mesh.point(v);
-    box.min = box.min.cwiseMin(p);
-    box.max = box.max.cwiseMax(p);
-  }
-  return box;
-}
-
 // The rigid pose that turns the mesh by `rotation` and moves its lowest corner to the origin.
 Eigen::Matrix4d pose_from_origin(const Mesh& mesh, const Eigen::Matrix3d& rotation) {
   Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
   pose.topLeftCorner<3, 3>() = rotation;
-  pose.topRightCorner<3, 1>() = -rotated_bounds(mesh, rotation).min;
+  pose.topRightCorner<3, 1>() = -partition::rotated_bounds(mesh, rotation).min;
   return pose;
 }
 
@@ -199,7 +198,7 @@ Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const 
   // unit length by 1e-6, and its matrix then no rotation (iron1 on a 40 × 30 × 50 bed).
   const Eigen::Matrix3d up =
       Eigen::Quaterniond::FromTwoVectors(build_direction.normalized(), Vec3::UnitZ()).normalized().toRotationMatrix();
-  const Vec3 extent = rotated_bounds(mesh, up).extent();
+  const Vec3 extent = partition::rotated_bounds(mesh, up).extent();
   // Turn the footprint a quarter when its long side fits only along the bed's other axis.
   if ((extent.x() > bed.x || extent.y() > bed.y) && extent.y() <= bed.x && extent.x() <= bed.y) {
     const Eigen::Matrix3d quarter = Eigen::AngleAxisd(std::numbers::pi / 2.0, Vec3::UnitZ()).toRotationMatrix();

@@ -688,12 +688,8 @@ std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> 
 std::vector<CutProposal> slab_cuts(const Mesh& mesh, const Vec3& direction, const BuildVolume& bed) {
   // The posed box up to the pose's shift, which the offsets taken back to the mesh's frame drop.
   const Eigen::Matrix3d rotation = print_pose(mesh, direction, bed).topLeftCorner<3, 3>();
-  Vec3 low = Vec3::Constant(std::numeric_limits<double>::infinity()), high = -low;
-  for (auto v : mesh.vertices()) {
-    const Vec3 p = rotation * mesh.point(v);
-    low = low.cwiseMin(p);
-    high = high.cwiseMax(p);
-  }
+  const BoundingBox posed = rotated_bounds(mesh, rotation);
+  const Vec3 &low = posed.min, &high = posed.max;
   const Vec3 extent = high - low;
   Eigen::Index axis = 0;
   (extent.array() / Vec3(bed.x, bed.y, bed.z).array()).maxCoeff(&axis);

@@ -127,6 +127,9 @@ bool printable_from(const Mesh& mesh, const Vec3& direction, const SearchSetting
 std::optional<Vec3> printable_direction(const Mesh& mesh, std::span<const Vec3> hints, const SearchSettings& settings,
                                         std::optional<Vec3>* oversized = nullptr);
 
+// The bounds of the mesh turned by `rotation` (about the origin): its posed box up to the shift.
+BoundingBox rotated_bounds(const Mesh& mesh, const Eigen::Matrix3d& rotation);
+
 // For a piece that prints from `direction` but does not fit the build volume: the cuts that make
 // equal slabs of it across the bed axis its pose overshoots most (relative to that axis), as few
 // as fit there (the bed's longer side for the two across it, which a slab may turn to), and at
