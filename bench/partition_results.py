@@ -4,7 +4,7 @@ every output with ../shared/tools/verify-partition, and writes docs/RESULTS.md n
 Table 2. The table is rewritten after every run, so an interrupted sweep still records what ran.
 
 usage: bench/partition_results.py [--cli PATH] [--models homer,knot,...] [--thetas 135,150,160]
-                                  [--seeds 1,2,3] [--modes strict,paper] [--cad] [--timeout S]
+                                  [--seeds 1,2,3] [--modes strict,paper,strict-noridges] [--cad] [--timeout S]
                                   [--search-end backtrack|budget]
                                   [--out docs/RESULTS.md] [--resume [--rerun]]
 Hand-written notes under a "## Notes" heading at the end of OUT are kept when the table is rewritten.
@@ -22,6 +22,12 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared")
 BUDGET = {135: 3000, 150: 1000, 160: 1000}
+# The rule each mode runs and verifies with. strict is splitprint's default, which also judges sharp
+# ridges; strict-noridges is the issue's strict rule (faces and vertices only), which is what
+# verify-partition checks without --paper-tolerance.
+MODES = {"paper": ["--tolerance", "paper"],
+         "strict": ["--tolerance", "strict"],
+         "strict-noridges": ["--tolerance", "strict", "--ridges", "ignore"]}
 NOTES_HEADING = "## Notes"
 
 
@@ -45,8 +51,7 @@ def run_one(cli, model, theta, seed, mode, timeout, search_end):
     out = tempfile.mkdtemp(prefix="partition-bench-")
     target = os.path.join(out, "parts")
     cmd = [cli, "partition", model, "--theta", str(theta), "--out", target, "--size", "150",
-           "--cuts", str(BUDGET.get(theta, 1000)), "--seed", str(seed), "--tolerance", mode,
-           "--search-end", search_end]
+           "--cuts", str(BUDGET.get(theta, 1000)), "--seed", str(seed), "--search-end", search_end] + MODES[mode]
     start = time.monotonic()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -74,6 +79,8 @@ def write_results(path, rows, paper, commands):
              "cut budget 3k at 135°, 1k at 150°/160°; `splitprint partition` default threads (both cores).",
              "parts: min / median over the seeds run; seconds: median wall time of the whole command",
              "(this machine's 2 cores are shared with other work, so times are pessimistic).",
+             "mode: paper is `--tolerance paper`; strict is splitprint's default, which also judges sharp ridges;",
+             "strict-noridges is `--ridges ignore`, the issue's strict rule (faces and vertices only).",
              "verify: ../shared/tools/verify-partition on every output (--paper-tolerance in paper mode).",
              "best found: median of `stats.best_found_seconds` in partition.json, when the search found the",
              "partition it kept (the rest of the budget found nothing better); '-' for runs from before it was recorded.", "",
@@ -112,7 +119,7 @@ def best_found(runs):
 def summary_lines(rows, paper):
     """Per mode, over the rows where the paper has a result: parts and time against the paper's."""
     lines = ["", "## Summary (written by the script)", ""]
-    for mode in ("paper", "strict"):
+    for mode in MODES:
         at_most, above, fast, ratios, beyond, best_fast, best_rows = [], [], [], [], [], [], 0
         for (name, theta, m), runs in rows.items():
             psec, pp = paper.get(name, ("-", {}))[1].get(theta, (None, None))
@@ -155,7 +162,8 @@ def main():
                     "--models= with --cad: the CAD models alone)")
     ap.add_argument("--thetas", default="135,150,160")
     ap.add_argument("--seeds", default="1,2,3")
-    ap.add_argument("--modes", default="strict,paper")
+    ap.add_argument("--modes", default="strict,paper",
+                    help="comma-separated, of " + ", ".join(MODES))
     ap.add_argument("--cad", action="store_true", help="also the models in ../shared/models/cad (at 150°)")
     ap.add_argument("--timeout", type=float, default=900)
     ap.add_argument("--search-end", default="backtrack", choices=("backtrack", "budget"),
@@ -170,6 +178,9 @@ def main():
     ap.add_argument("--render", action="store_true",
                     help="only rewrite OUT from the runs recorded in its .json")
     a = ap.parse_args()
+    unknown = [m for m in a.modes.split(",") if m not in MODES]
+    if unknown:
+        ap.error("unknown mode " + ", ".join(unknown))
     if a.render:
         record = os.path.splitext(a.out)[0] + ".json"
         saved = json.load(open(record))
@@ -212,7 +223,7 @@ def table_rows(runs, paper):
     rows = {}
     order = {t: i for i, t in enumerate((150, 160, 135))}
     for r in sorted(runs, key=lambda r: (r["model"] not in paper, order.get(r["theta"], 9), r["model"],
-                                         r["mode"] != "paper", r["seed"])):
+                                         list(MODES).index(r["mode"]), r["seed"])):
         rows.setdefault((r["model"], r["theta"], r["mode"]), []).append(r)
     return rows
 
