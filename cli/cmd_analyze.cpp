@@ -81,10 +81,10 @@ void add_analyze_command(CLI::App& app) {
   cmd->add_option("--theta", options->theta_crit_deg, "critical protrusion angle in degrees (135 = 45 deg overhang)")
       ->check(CLI::Range(90.0, 180.0));
   cmd->add_option("--width", options->extrusion_width, "extrusion width in mm (default: from the file, else 0.45)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--tolerance", options->tolerance, "extra offset allowed per layer in mm (default: width / 4)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--show", options->shown, "violations listed in the text report")->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
+  cmd->add_option("--show", options->shown, "violations listed in the text report")->check(non_negative_number());
   cmd->add_flag("--json", options->json, "print the full report as JSON");
   cmd->callback([options] {
     const auto path = printer::read_toolpath(options->file);

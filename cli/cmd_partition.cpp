@@ -222,13 +222,13 @@ void add_partition_command(CLI::App& app) {
       ->type_name("DEG");
   sub->add_option("--out", command->out, "Output folder (replaced atomically)")->required()->type_name("DIR");
   sub->add_option("--cuts", command->cuts, "Cut budget (default 3000 at θcrit ≤ 142.5°, else 1000)")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->type_name("N");
   sub->add_option("--seed", command->seed, "Random seed (results are reproducible per seed and thread count)")
       ->type_name("S");
   sub->add_option("--bed", command->bed, "Build volume X,Y,Z in mm (default 250,210,210)")->type_name("X,Y,Z");
   sub->add_option("--threads", command->threads, "Search threads (default: every core)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->type_name("N");
   sub->add_option("--tolerance", command->tolerance,
                   "strict (default: no face beyond θcrit) or paper (the authors' implementation's rule)")
@@ -247,7 +247,7 @@ void add_partition_command(CLI::App& app) {
                   "Give every part a first layer: islands at least MM thick (2 area / perimeter) 0.1 mm up "
                   "after trimming at most 2 mm of its base; parts on thinner tips are cut (default 0: off; "
                   "prepare uses 1.5 extrusion widths)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->type_name("MM");
   sub->add_flag("--json", command->json, "Print partition.json on stdout");
   sub->callback([command] { run(*command); });

@@ -134,18 +134,18 @@ void add_prepare_command(CLI::App& app) {
       ->check(CLI::Range(90.0, 180.0))
       ->type_name("DEG");
   sub->add_option("--cuts", command->cuts, "Partition cut budget (default 3000 at θcrit ≤ 142.5°, else 1000)")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->type_name("N");
   sub->add_option("--seed", command->seed, "Partition random seed")->type_name("S");
   sub->add_option("--attempts", command->attempts,
                   "Partition seeds tried (--seed, --seed + 1, ...) until every plate is support-free (default 3)")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->type_name("N");
   sub->add_option("--threads", command->threads, "Partition search threads (default: every core)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->type_name("N");
   sub->add_option("--gap", command->gap, "Gap between parts on a plate in mm (default 5)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->type_name("MM");
   sub->add_flag("--no-supported", command->no_supported,
                 "Skip slicing the whole model with support for comparison");

@@ -128,7 +128,7 @@ void add_print_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("print", "Stream a G-code file to a printer (serial port, pty or tcp://host:port)");
   cmd->add_option("file", options->file, "G-code file")->required();
   cmd->add_option("--port", options->port, "Serial port, pty, or tcp://host:port")->required();
-  cmd->add_option("--baud", options->baud, "Baud rate")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--baud", options->baud, "Baud rate")->capture_default_str()->check(positive_number());
   cmd->add_option("--buffer", options->buffer,
                   "Commands the firmware buffers (Marlin BUFSIZE); 0: learn from ADVANCED_OK, else one in flight")
       ->capture_default_str()

@@ -15,6 +15,10 @@ class CommandFailed : public std::runtime_error {
   int exit_code;
 };
 
+// Option checks whose messages name the value given (CLI11's own print the whole double range).
+const CLI::Validator& positive_number();
+const CLI::Validator& non_negative_number();
+
 void add_analyze_command(CLI::App& app);
 void add_sim_command(CLI::App& app);
 void add_cut_command(CLI::App& app);

@@ -4,24 +4,10 @@
 
 #include <splitprint/core/errors.hpp>
 
-#include <charconv>
-#include <cmath>
 #include <iostream>
 #include <sstream>
 
 namespace splitprint::cli {
-
-namespace {
-// CLI11's PositiveNumber prints the whole double range in its message; this says what is wrong.
-const CLI::Validator positive_number(
-    [](std::string& text) -> std::string {
-      double value = 0.0;
-      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (ec == std::errc() && end == text.data() + text.size() && value > 0.0 && std::isfinite(value)) return {};
-      return "must be a positive number, not '" + text + "'";
-    },
-    "POSITIVE");
-}  // namespace
 
 void ModelOptions::add_to(CLI::App& command) {
   command.add_option("MODEL", model, "Mesh file: STL, OBJ, OFF or PLY")->required();
@@ -30,10 +16,10 @@ void ModelOptions::add_to(CLI::App& command) {
                    "consistently outward (never closes holes)");
   auto* scale_option = command.add_option("--scale", scale, "Multiply coordinates by S (about the origin)")
                            ->type_name("S")
-                           ->check(positive_number);
+                           ->check(positive_number());
   auto* size_option = command.add_option("--size", size_mm, "Scale so the longest side is MM millimetres")
                           ->type_name("MM")
-                          ->check(positive_number);
+                          ->check(positive_number());
   scale_option->excludes(size_option);
   size_option->excludes(scale_option);
 }
@@ -53,7 +39,15 @@ LoadedModel ModelOptions::load() const {
     if (!(longest > 0.0)) throw core::InvalidMesh(model + " has no extent, so --size cannot scale it");
     loaded.scale = size_mm / longest;
   }
-  if (loaded.scale != 1.0) core::scale_uniform(loaded.mesh, loaded.scale);
+  if (loaded.scale != 1.0) {
+    core::scale_uniform(loaded.mesh, loaded.scale);
+    // The file's own size was validated; the scaled one must be workable too.
+    if (const std::string problem = core::extent_problem(core::bounding_box(loaded.mesh)); !problem.empty()) {
+      std::ostringstream message;
+      message << model << " scaled by " << loaded.scale << ": " << problem;
+      throw core::InvalidMesh(message.str());
+    }
+  }
   return loaded;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -128,8 +129,16 @@ ValidationReport validate(const TriangleSoup& soup) {
   ValidationReport report;
   report.vertices = soup.vertices.size();
   report.triangles = soup.triangles.size();
-  for (const Vec3& p : soup.vertices)
-    if (!p.allFinite()) ++report.non_finite_vertices;
+  report.bounds = {Vec3::Constant(std::numeric_limits<double>::infinity()),
+                   Vec3::Constant(-std::numeric_limits<double>::infinity())};
+  for (const Vec3& p : soup.vertices) {
+    if (!p.allFinite()) {
+      ++report.non_finite_vertices;
+      continue;
+    }
+    report.bounds.min = report.bounds.min.cwiseMin(p);
+    report.bounds.max = report.bounds.max.cwiseMax(p);
+  }
 
   // Triangles with bad indices or a repeated vertex have no edges to speak of; they are counted
   // and left out of the topology, as are the second and later copies of a duplicate.
@@ -190,6 +199,19 @@ ValidationReport validate(const TriangleSoup& soup) {
   return report;
 }
 
+std::string extent_problem(const BoundingBox& bounds) {
+  std::ostringstream line;
+  const double reach = std::max(bounds.min.cwiseAbs().maxCoeff(), bounds.max.cwiseAbs().maxCoeff());
+  const double longest = bounds.longest_side();
+  // Written so that NaN fails each test.
+  if (!(reach <= kMaxCoordinateMm)) {
+    line << "coordinates reach " << reach << " mm, beyond the " << kMaxCoordinateMm << " mm splitprint handles";
+  } else if (!(longest >= kMinLongestSideMm)) {
+    line << "its longest side is " << longest << " mm, below the " << kMinLongestSideMm << " mm splitprint handles";
+  }
+  return line.str();
+}
+
 bool ValidationReport::ok() const { return problems().empty(); }
 
 std::vector<std::string> ValidationReport::problems() const {
@@ -217,8 +239,11 @@ std::vector<std::string> ValidationReport::problems() const {
   if (inconsistent_edges)
     out.push_back(counted(inconsistent_edges, "edge", "edges") +
                   " with inconsistent orientation (both triangles run it the same way)");
-  // The volume's sign means something only for a closed, consistently oriented surface.
-  if (triangles > 0 && boundary_edges == 0 && inconsistent_edges == 0 && non_finite_vertices == 0 &&
+  std::string extent = triangles > 0 && non_finite_vertices == 0 ? extent_problem(bounds) : std::string();
+  if (!extent.empty()) out.push_back(extent);
+  // The volume's sign means something only for a closed, consistently oriented surface of a size
+  // whose volume can be computed.
+  if (triangles > 0 && boundary_edges == 0 && inconsistent_edges == 0 && non_finite_vertices == 0 && extent.empty() &&
       !(signed_volume > 0.0)) {
     std::ostringstream line;
     line << "the mesh is inside out (signed volume " << signed_volume << ")";

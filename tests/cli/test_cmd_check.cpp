@@ -127,6 +127,34 @@ TEST_F(CheckCommand, RejectsBadArguments) {
   EXPECT_NE(check(quoted(box), &out), 0) << out;  // --theta is required
 }
 
+TEST_F(CheckCommand, AScaleBeyondWhatDoublesHoldIsAnError) {
+  const auto box = write("box.stl", test::box(10, 10, 10));
+  std::string out;
+  // At 1e300 the volume overflowed and the check called the box printable with no overhang at all.
+  EXPECT_EQ(check(quoted(box) + " --theta 150 --scale 1e300", &out), 3) << out;
+  EXPECT_NE(out.find("box.stl scaled by 1e+300: coordinates reach 1e+301 mm, beyond the 1e+09 mm"), std::string::npos)
+      << out;
+  EXPECT_EQ(check(quoted(box) + " --theta 150 --size 1e-9", &out), 3) << out;
+  EXPECT_NE(out.find("its longest side is 1e-09 mm, below the 1e-06 mm"), std::string::npos) << out;
+  EXPECT_EQ(check(quoted(box) + " --theta 150 --size 1e6", &out), 0) << out;
+}
+
+TEST_F(CheckCommand, NumberOptionsSayWhatIsWrongWithTheValue) {
+  const auto box = write("box.stl", test::box(1, 1, 1));
+  std::string out;
+  EXPECT_NE(check(quoted(box) + " --theta 150 --size 0", &out), 0) << out;
+  EXPECT_NE(out.find("--size: must be a positive number, not '0'"), std::string::npos) << out;
+  // CLI11's own checks printed the double range ("not in range 0.000000 to 179769...").
+  EXPECT_EQ(out.find("not in range"), std::string::npos) << out;
+  const std::string partition = quoted(test::cli_path()) + " partition " + quoted(box) + " --theta 150 --out " +
+                                quoted(dir_.path() / "parts");
+  EXPECT_NE(test::run_command(partition + " --cuts 0", &out), 0) << out;
+  EXPECT_NE(out.find("--cuts: must be a positive number, not '0'"), std::string::npos) << out;
+  EXPECT_NE(test::run_command(partition + " --threads -1", &out), 0) << out;
+  EXPECT_NE(out.find("--threads: must be zero or a positive number, not '-1'"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir_.path() / "parts"));
+}
+
 TEST(CheckCommandFiles, BadFilesFailWithTheirNameAndReason) {
   for (const auto& path : test::shared_models("bad")) {
     const std::string name = path.filename().string();

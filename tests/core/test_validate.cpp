@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 
 #include "paths.hpp"
 #include "shapes.hpp"
@@ -66,6 +67,29 @@ TEST(Validate, NonFiniteCoordinates) {
   EXPECT_EQ(report.non_finite_vertices, 2u);
   EXPECT_FALSE(report.ok());
   EXPECT_TRUE(mentions(report.problems(), "2 vertices with a non-finite (NaN or infinite) coordinate"));
+}
+
+TEST(Validate, SizesBeyondWhatDoublesHoldAreRejected) {
+  // At 1e300 mm the volume is infinite and no face's normal is finite; at 1e-300 mm every area is 0.
+  for (const double size : {1e300, 2e9, 1e-300, 1e-7}) {
+    const auto report = core::validate(cube(size));
+    EXPECT_FALSE(report.ok()) << size;
+    EXPECT_TRUE(mentions(report.problems(), "splitprint handles")) << size;
+    EXPECT_FALSE(mentions(report.problems(), "inside out")) << size;  // no volume to judge
+  }
+  // A small cube far off is beyond the coordinates held, though its own size is not.
+  EXPECT_TRUE(mentions(core::validate(cube(1.0, core::Vec3(0, 0, -5e9))).problems(), "coordinates reach 5e+09 mm"));
+  for (const double size : {1e8, 1e-5}) EXPECT_TRUE(core::validate(cube(size)).ok()) << size;
+}
+
+TEST(ExtentProblem, NamesTheLimitCrossed) {
+  EXPECT_EQ(core::extent_problem({core::Vec3(-1, -1, -1), core::Vec3(1, 1, 1)}), "");
+  EXPECT_EQ(core::extent_problem({core::Vec3(0, 0, 0), core::Vec3(3e9, 1, 1)}),
+            "coordinates reach 3e+09 mm, beyond the 1e+09 mm splitprint handles");
+  EXPECT_EQ(core::extent_problem({core::Vec3(0, 0, 0), core::Vec3(5e-7, 1e-7, 1e-7)}),
+            "its longest side is 5e-07 mm, below the 1e-06 mm splitprint handles");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(core::extent_problem({core::Vec3(nan, 0, 0), core::Vec3(1, 1, 1)}), "");
 }
 
 TEST(Validate, OutOfRangeIndices) {

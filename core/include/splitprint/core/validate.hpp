@@ -22,6 +22,7 @@ struct ValidationReport {
   std::size_t inconsistent_edges = 0;     // edges whose two triangles traverse it the same way
   std::size_t components = 0;
   double signed_volume = 0.0;
+  BoundingBox bounds;  // of the finite vertices (empty, min above max, when there are none)
   // True when every problem above is absent and the volume is positive. Several components are
   // reported but allowed.
   bool ok() const;
@@ -30,6 +31,16 @@ struct ValidationReport {
 };
 
 ValidationReport validate(const TriangleSoup& soup);
+
+// The sizes the geometry's double precision is made for, in mm. Beyond ±1e9 mm the products of
+// lengths that normals, areas and volumes take head for overflow (a model at 1e300 has an infinite
+// volume and no overhang); below a longest side of 1e-6 mm (1 nm) they underflow to zero.
+inline constexpr double kMaxCoordinateMm = 1e9;
+inline constexpr double kMinLongestSideMm = 1e-6;
+
+// What keeps a model within `bounds` from those sizes, for the user (e.g. "coordinates reach
+// 1e+300 mm, beyond the 1e+09 mm splitprint handles"); empty when nothing does.
+std::string extent_problem(const BoundingBox& bounds);
 
 struct RepairLog {
   std::size_t welded_vertices = 0;
