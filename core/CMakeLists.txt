@@ -3,7 +3,7 @@ set(CORE_MESH_SOURCES src/mesh.cpp src/plane.cpp)
 set(CORE_IO_SOURCES src/staged_folder.cpp src/mesh_io.cpp src/mesh_readers.cpp src/read_stl.cpp src/read_obj.cpp src/read_off.cpp src/read_ply.cpp src/soup_topology.cpp src/validate.cpp src/repair.cpp)
 set(CORE_PRINTABILITY_SOURCES src/printability.cpp src/overhang_screen.cpp src/resting_regions.cpp src/orientation.cpp)
 set(CORE_CUT_SOURCES src/plane_cut.cpp src/section_capping.cpp src/closed_components.cpp src/first_layer.cpp)
-set(CORE_PARTITION_SOURCES src/partition/region_growth.cpp src/partition/base_extraction.cpp src/partition/search.cpp src/partition/partition.cpp src/partition/voxel_grid.cpp src/partition/tip_extraction.cpp src/partition/t_junction.cpp src/partition/union_cut.cpp src/partition/interface_merge.cpp src/partition/task_pool.cpp)
+set(CORE_PARTITION_SOURCES src/partition/region_growth.cpp src/partition/base_extraction.cpp src/partition/search.cpp src/partition/partition.cpp src/partition/bed_fit.cpp src/partition/voxel_grid.cpp src/partition/tip_extraction.cpp src/partition/t_junction.cpp src/partition/union_cut.cpp src/partition/interface_merge.cpp src/partition/task_pool.cpp)
 
 add_library(splitprint_core
   ${CORE_MESH_SOURCES} ${CORE_IO_SOURCES} ${CORE_PRINTABILITY_SOURCES} ${CORE_CUT_SOURCES}

@@ -1,5 +1,6 @@
 // The partitioner's procedures and search on small constructed solids whose right answer is known.
 
+#include "../../core/src/partition/bed_fit.hpp"
 #include "../../core/src/partition/procedures.hpp"
 #include "../../core/src/partition/search.hpp"
 #include "../../core/src/partition/task_pool.hpp"
@@ -546,6 +547,16 @@ TEST(Partition, CutsAPartTooLargeForTheBed) {
   EXPECT_GE(result.parts.size(), 2u);
 }
 
+TEST(Partition, ABarLongerThanTheBedPrintsWholeAcrossItsDiagonal) {
+  // 300 mm along x, on a bed 250 × 210 and too low (30 mm) to stand it up or tilt it: it fits only
+  // turned about 39° (245.7 × 204.3 mm), a turn neither the bar's sides nor a quarter turn give.
+  // It was cut in two before.
+  const Mesh bar = box(300, 20, 20);
+  const PartitionResult result = checked_partition(bar, 150, 200, 0, BuildVolume{250, 210, 30});
+  ASSERT_EQ(result.parts.size(), 1u);
+  EXPECT_EQ(result.cuts, 0);
+}
+
 TEST(Partition, TheProgressCallbackCancels) {
   const Mesh j = test::jack(50);
   PartitionOptions options;
@@ -717,10 +728,12 @@ TEST(PrintableDirection, FindsThePoseThatFitsWhenTheFirstPrintableOneDoesNot) {
   settings.bed = BuildVolume{250, 210, 270};
   const auto d = printable_direction(slab, {}, settings);
   ASSERT_TRUE(d);
-  EXPECT_NEAR(std::abs(d->x()), 1.0, 1e-9);
+  // Lying flat, as first tried, it fits in no turn; standing on a side or an end, it does (on its
+  // long side, turned across the bed's diagonal).
+  EXPECT_NEAR(d->z(), 0.0, 1e-9);
   EXPECT_TRUE(printable_from(slab, *d, settings));
 
-  settings.bed = BuildVolume{250, 210, 210};  // then in no pose
+  settings.bed = BuildVolume{250, 210, 25};  // then in no pose: too low to stand, too wide to lie
   EXPECT_FALSE(printable_direction(slab, {}, settings));
 }
 
@@ -745,6 +758,27 @@ TEST(PrintPose, IsARotationForADirectionAlmostStraightDown) {
     // Within 1.4e-6 rad of straight down, Eigen takes a direction as straight down.
     EXPECT_LT((r * d.normalized() - Vec3::UnitZ()).norm(), 1e-8) << d.transpose();
   }
+}
+
+TEST(PrintPose, TurnsTheFootprintAsFarAsItTakesToFitTheBed) {
+  const Mesh bar = box(300, 20, 20);
+  const BuildVolume bed{250, 210, 30};
+  const Eigen::Matrix4d pose = print_pose(bar, Vec3::UnitZ(), bed);
+  Mesh posed = bar;
+  transform(posed, pose.topLeftCorner<3, 3>(), pose.topRightCorner<3, 1>());
+  EXPECT_TRUE(fits_build_volume(posed, bed));
+  EXPECT_NEAR(bounding_box(posed).min.norm(), 0.0, 1e-9);
+  EXPECT_NEAR((pose.topLeftCorner<3, 3>() * Vec3::UnitZ() - Vec3::UnitZ()).norm(), 0.0, 1e-12);  // about z only
+  // The turn leaves the most room: as much across the bed as along it, within a half degree's step.
+  const Vec3 e = bounding_box(posed).extent();
+  EXPECT_NEAR(bed.x - e.x(), bed.y - e.y(), 2.0) << e.transpose();
+
+  // No turn fits a footprint wider than the bed's diagonal allows, nor does any turn come into it
+  // where the part fits as it is.
+  EXPECT_FALSE(partition::turn_to_fit(box(400, 20, 20), Eigen::Matrix3d::Identity(), bed));
+  const Eigen::Matrix4d as_is = print_pose(box(200, 20, 20), Vec3::UnitZ(), bed);
+  const Eigen::Matrix3d unturned = as_is.topLeftCorner<3, 3>();
+  EXPECT_TRUE(unturned.isIdentity(1e-12)) << unturned;
 }
 
 // The planes are all across `axis`, at these offsets along it (in any order, either normal).

@@ -1,6 +1,7 @@
 // The public partitioner: Table 1 parameters, parallel independent searches, post-processing and
 // the print pose of every part.
 
+#include "partition/bed_fit.hpp"
 #include "resting_regions.hpp"
 #include "search.hpp"
 #include "task_pool.hpp"
@@ -19,6 +20,7 @@
 #include <future>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -199,12 +201,18 @@ Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const 
   const Eigen::Matrix3d up =
       Eigen::Quaterniond::FromTwoVectors(build_direction.normalized(), Vec3::UnitZ()).normalized().toRotationMatrix();
   const Vec3 extent = partition::rotated_bounds(mesh, up).extent();
-  // Turn the footprint a quarter when its long side fits only along the bed's other axis.
-  if ((extent.x() > bed.x || extent.y() > bed.y) && extent.y() <= bed.x && extent.x() <= bed.y) {
-    const Eigen::Matrix3d quarter = Eigen::AngleAxisd(std::numbers::pi / 2.0, Vec3::UnitZ()).toRotationMatrix();
-    return pose_from_origin(mesh, quarter * up);
+  // Turn the footprint a quarter when its long side fits only along the bed's other axis, and else
+  // as far as makes it fit, if any turn does (across the diagonal, say), where its height fits.
+  std::optional<double> turn;
+  if (extent.x() > bed.x || extent.y() > bed.y) {
+    if (extent.y() <= bed.x && extent.x() <= bed.y) {
+      turn = std::numbers::pi / 2.0;
+    } else if (extent.z() <= bed.z) {
+      turn = partition::turn_to_fit(mesh, up, bed);
+    }
   }
-  return pose_from_origin(mesh, up);
+  if (!turn) return pose_from_origin(mesh, up);
+  return pose_from_origin(mesh, Eigen::AngleAxisd(*turn, Vec3::UnitZ()).toRotationMatrix() * up);
 }
 
 bool fits_build_volume(const Mesh& posed, const BuildVolume& bed) {

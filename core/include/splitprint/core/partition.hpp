@@ -33,7 +33,7 @@ struct SearchParameters {
 SearchParameters table1_parameters(double theta_crit_deg, int cut_budget);
 
 struct BuildVolume {
-  double x = 250.0, y = 210.0, z = 210.0;  // mm; the xy footprint may turn by 90°
+  double x = 250.0, y = 210.0, z = 210.0;  // mm; the xy footprint may turn about z
 };
 
 // Whether strict partitions must be free of ridges (printability.hpp): sharp keels lying nearly
@@ -117,7 +117,9 @@ std::string no_partition_message(const std::string& model, double theta_crit_deg
 PartitionResult partition_mesh(const Mesh& mesh, const PartitionOptions& options);
 
 // The rigid transform taking `mesh` with build direction d to its print pose (d → +z, lowest point
-// on z = 0, footprint's corner at the origin, turned 90° about z when that fits the bed better).
+// on z = 0, footprint's corner at the origin). Where the footprint does not fit the bed as it
+// comes, it is turned about z: by 90° when that fits, else by the turn that fits with the most room
+// to spare (across the diagonal, say), if any does.
 Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const BuildVolume& bed);
 
 // For each face of `input` (in the coordinates partition_mesh was given), the index of the part that
