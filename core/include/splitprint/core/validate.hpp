@@ -32,9 +32,10 @@ struct ValidationReport {
 
 ValidationReport validate(const TriangleSoup& soup);
 
-// The sizes the geometry's double precision is made for, in mm. Beyond ±1e9 mm the products of
-// lengths that normals, areas and volumes take head for overflow (a model at 1e300 has an infinite
-// volume and no overhang); below a longest side of 1e-6 mm (1 nm) they underflow to zero.
+// The sizes the geometry's double precision is made for, in mm, with room to spare both ways: the
+// products of lengths that normals, areas and volumes take overflow far above ±1e9 mm (at 1e300 a
+// model's volume is infinite and no face overhangs) and underflow to zero far below a longest
+// side of 1e-6 mm (1 nm, no print either way).
 inline constexpr double kMaxCoordinateMm = 1e9;
 inline constexpr double kMinLongestSideMm = 1e-6;
 
