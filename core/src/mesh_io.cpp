@@ -60,7 +60,7 @@ void check_indices(const std::filesystem::path& path, const TriangleSoup& soup) 
     for (int index : soup.triangles[t]) {
       if (index < 0 || index >= n) {
         detail::read_failure(path, "triangle " + std::to_string(t) + " refers to vertex " +
-                                       std::to_string(index + 1) + " (counting from 1), but the file has " +
+                                       std::to_string(static_cast<long long>(index) + 1) + " (counting from 1), but the file has " +
                                        std::to_string(n) + " vertices");
       }
     }

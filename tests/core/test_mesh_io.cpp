@@ -310,6 +310,12 @@ TEST(MeshIo, ConstructedBadInputsGiveClearErrors) {
        "property float x\nproperty float y\nproperty float z\nelement face 1\n"
        "property list uchar int vertex_indices\nend_header\n" + std::string(36, '\0') + "\x03",
        "face 0 is truncated"},  // and no endless loop over the empty element
+      // The largest int as an index: its message once overflowed counting it from 1 (the fuzzer).
+      {"intmax.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+       "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" +
+           std::string(36, '\0') + std::string("\x03\0\0\0\0\x01\0\0\0\xff\xff\xff\x7f", 13),
+       "refers to vertex 2147483648 (counting from 1), but the file has 3 vertices"},
       {"type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n", "unknown PLY property type"},
       {"ascii.ply",
        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"

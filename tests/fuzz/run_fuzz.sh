@@ -1,14 +1,40 @@
 #!/usr/bin/env bash
-# Builds the response-parser fuzz target with clang's libFuzzer (plus ASan/UBSan) and runs it for a
-# bounded time: run_fuzz.sh SOURCE_DIR WORK_DIR [SECONDS]. Exits 77 (skipped) without clang++.
+# Builds a libFuzzer target with clang (plus ASan/UBSan) and runs it for a bounded time:
+# run_fuzz.sh TARGET SOURCE_DIR WORK_DIR [SECONDS], TARGET being response_parser or mesh_readers.
+# Exits 77 (skipped) without clang++.
 set -euo pipefail
-src=$1
-work=$2
-seconds=${3:-20}
+target=$1
+src=$2
+work=$3
+seconds=${4:-20}
 command -v clang++ >/dev/null || { echo "clang++ not found: fuzzing skipped"; exit 77; }
-mkdir -p "$work/corpus"
-clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-  -I"$src/printer/include" "$src/tests/fuzz/fuzz_response_parser.cpp" "$src/printer/src/response.cpp" \
-  -o "$work/fuzz_response_parser"
-"$work/fuzz_response_parser" -max_total_time="$seconds" -max_len=512 -timeout=5 \
-  "$work/corpus" "$src/tests/fuzz/response_seeds"
+case "$target" in
+  response_parser)
+    sources=("$src/printer/src/response.cpp")
+    flags=(-I"$src/printer/include")
+    libs=()
+    max_len=512
+    seeds=response_seeds
+    ;;
+  mesh_readers)
+    # What load_mesh reaches: the readers, validation, repair and the mesh it builds.
+    sources=()
+    for f in mesh_readers read_stl read_obj read_off read_ply validate repair soup_topology mesh_io mesh staged_folder; do
+      sources+=("$src/core/src/$f.cpp")
+    done
+    flags=(-I"$src/core/include" -I"$src/core/src" -isystem /usr/include/eigen3 -DEIGEN_INITIALIZE_MATRICES_BY_ZERO)
+    libs=(-lOpenMeshCore)
+    max_len=4096
+    seeds=mesh_seeds
+    ;;
+  *)
+    echo "unknown fuzz target $target" >&2
+    exit 2
+    ;;
+esac
+mkdir -p "$work/corpus-$target"
+clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined "${flags[@]}" \
+  "$src/tests/fuzz/fuzz_$target.cpp" "${sources[@]}" "${libs[@]}" -o "$work/fuzz_$target"
+# Crash, leak and timeout reports go into the work folder, not the test's working directory.
+"$work/fuzz_$target" -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
+  -artifact_prefix="$work/" "$work/corpus-$target" "$src/tests/fuzz/$seeds"
