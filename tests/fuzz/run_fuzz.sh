@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds a libFuzzer target with clang (plus ASan/UBSan) and runs it for a bounded time:
-# run_fuzz.sh TARGET SOURCE_DIR WORK_DIR [SECONDS], TARGET being response_parser or mesh_readers.
+# run_fuzz.sh TARGET SOURCE_DIR WORK_DIR [SECONDS], TARGET being response_parser, gcode or mesh_readers.
 # Exits 77 (skipped) without clang++.
 set -euo pipefail
 target=$1
@@ -15,6 +15,13 @@ case "$target" in
     libs=()
     max_len=512
     seeds=response_seeds
+    ;;
+  gcode)
+    sources=("$src/printer/src/gcode_line.cpp" "$src/printer/src/toolpath.cpp" "$src/printer/src/errors.cpp")
+    flags=(-I"$src/printer/include" -I"$src/core/include")
+    libs=()
+    max_len=2048
+    seeds=gcode_seeds
     ;;
   mesh_readers)
     # What load_mesh reaches: the readers, validation, repair and the mesh it builds.

@@ -1,0 +1,24 @@
+; a two-layer square, absolute extrusion
+;WIDTH:0.45
+G21
+G90
+M82
+G28
+M104 S210
+M109 S210
+G92 E0
+G1 Z0.2 F1200
+G1 X10 Y10 F6000
+G1 X30 Y10 E1.0 F1800
+G1 X30 Y30 E2.0
+G1 X10 Y30 E3.0
+G1 X10 Y10 E4.0
+G1 E3.2 F2400 ; retract
+G1 Z0.4
+G1 E4.0
+G1 X30 Y10 E5.0 (a comment in parentheses)
+G1 X30 Y30 E6.0
+M117 Layer 2 (of 2)
+G1 X10 Y30 E7.0
+G1 X10 Y10 E8.0
+M107

@@ -1,0 +1,9 @@
+N1 G28*18
+N2 G1 X10 Y10 Z0.2 F3000*5
+N3 M105*36
+G29.1
+T1
+G1 X E
+M23 file with spaces.gco
+G4 P500
+G1 X-1e3 Y+2.5e-1 E.5
