@@ -203,6 +203,8 @@ Eigen::Matrix4d print_pose(const Mesh& mesh, const Vec3& build_direction, const 
   const Vec3 extent = partition::rotated_bounds(mesh, up).extent();
   // Turn the footprint a quarter when its long side fits only along the bed's other axis, and else
   // as far as makes it fit, if any turn does (across the diagonal, say), where its height fits.
+  // The quarter turn comes first although turn_to_fit would find a fitting turn too: it keeps the
+  // poses, and so the searches, that came before turns of any angle.
   std::optional<double> turn;
   if (extent.x() > bed.x || extent.y() > bed.y) {
     if (extent.y() <= bed.x && extent.x() <= bed.y) {
